@@ -1,0 +1,1 @@
+"""Edges to the outside world: ROS messages <-> arrays, files, models. Each validates what it reads."""

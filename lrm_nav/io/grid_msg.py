@@ -1,0 +1,101 @@
+"""``nav_msgs/OccupancyGrid`` <-> (float risk array, GridGeometry), with validation.
+
+In the message a cell is -1 (unknown) or 0..100 (risk); in the core it is NaN
+or 0.0..100.0. Anything else in a message is rejected with the reason, so a
+node can log one line and drop it.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+
+import numpy as np
+from nav_msgs.msg import OccupancyGrid
+
+from lrm_nav.core.grid import GridGeometry
+
+
+class GridMessageError(ValueError):
+    """A grid message that cannot be used; the text says why."""
+
+
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rad) of a quaternion, REP 103 z-up."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation by ``yaw`` about z."""
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def geometry_from_msg(msg: OccupancyGrid) -> GridGeometry:
+    """The grid geometry of an OccupancyGrid; raises GridMessageError when it is unusable."""
+    info = msg.info
+    res = float(info.resolution)
+    if not math.isfinite(res) or res <= 0.0:
+        raise GridMessageError(f"resolution must be positive, got {res}")
+    q = info.origin.orientation
+    quat = (q.x, q.y, q.z, q.w)
+    position = (info.origin.position.x, info.origin.position.y)
+    if not all(math.isfinite(v) for v in quat + position):
+        raise GridMessageError("origin pose is not finite")
+    norm = math.sqrt(sum(v * v for v in quat))
+    if norm < 1e-6:
+        raise GridMessageError("origin orientation is a zero quaternion")
+    qx, qy, qz, qw = (v / norm for v in quat)
+    # A grid must lie in the ground plane: roll and pitch would tilt its cells.
+    if abs(qx) > 1e-3 or abs(qy) > 1e-3:
+        raise GridMessageError("origin orientation has roll or pitch; grids must lie in the x-y plane")
+    return GridGeometry(res, int(info.width), int(info.height), position[0], position[1],
+                        yaw_from_quaternion(qx, qy, qz, qw))
+
+
+def grid_from_msg(msg: OccupancyGrid) -> tuple[np.ndarray, GridGeometry]:
+    """OccupancyGrid -> (float32 risk array (rows, cols), NaN unknown; geometry).
+
+    Raises GridMessageError when the data length is not width*height, the
+    resolution is not positive, or a value lies outside -1..100.
+    """
+    geometry = geometry_from_msg(msg)
+    expected = geometry.width * geometry.height
+    raw = np.frombuffer(msg.data, dtype=np.int8) if len(msg.data) else np.zeros(0, np.int8)
+    if raw.size != expected:
+        raise GridMessageError(
+            f"data has {raw.size} cells but width*height is {geometry.width}*{geometry.height}={expected}")
+    bad = (raw < -1) | (raw > 100)
+    if bad.any():
+        raise GridMessageError(
+            f"{int(bad.sum())} cells hold values outside -1..100 (first: {int(raw[bad][0])})")
+    risk = raw.astype(np.float32).reshape(geometry.shape)
+    risk[risk < 0] = np.nan
+    return risk, geometry
+
+
+def msg_from_grid(risk: np.ndarray, geometry: GridGeometry, frame_id: str, stamp=None) -> OccupancyGrid:
+    """(risk array 0..100 with NaN unknown, or int8 -1..100; geometry) -> OccupancyGrid in ``frame_id``."""
+    if risk.shape != geometry.shape:
+        raise ValueError(f"risk shape {risk.shape} does not match the geometry {geometry.shape}")
+    if risk.dtype == np.int8:
+        cells = risk
+    else:
+        values = np.asarray(risk, dtype=np.float32)
+        cells = np.where(np.isnan(values), -1, np.floor(np.clip(values, 0.0, 100.0) + 0.5)).astype(np.int8)
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.info.resolution = float(geometry.resolution)
+    msg.info.width = geometry.width
+    msg.info.height = geometry.height
+    msg.info.origin.position.x = float(geometry.origin_x)
+    msg.info.origin.position.y = float(geometry.origin_y)
+    qx, qy, qz, qw = quaternion_from_yaw(geometry.origin_yaw)
+    msg.info.origin.orientation.x = qx
+    msg.info.origin.orientation.y = qy
+    msg.info.origin.orientation.z = qz
+    msg.info.origin.orientation.w = qw
+    # array('b', bytes) is ~1000x faster than assigning a list for large grids.
+    msg.data = array.array("b", np.ascontiguousarray(cells).tobytes())
+    return msg

@@ -1,0 +1,29 @@
+"""``nav_msgs/Odometry`` and ``geometry_msgs/PoseStamped`` -> planar pose (x, y, yaw), with validation."""
+
+from __future__ import annotations
+
+import math
+
+from lrm_nav.io.grid_msg import yaw_from_quaternion
+
+
+class PoseMessageError(ValueError):
+    """A pose message that cannot be used; the text says why."""
+
+
+def planar_pose(pose, frame_id: str, world_frame: str) -> tuple[float, float, float]:
+    """(x, y, yaw) of a ``geometry_msgs/Pose`` stamped in ``frame_id``; it must be ``world_frame`` and finite."""
+    if frame_id != world_frame:
+        raise PoseMessageError(f"pose is in frame '{frame_id}', expected world_frame '{world_frame}'")
+    p, q = pose.position, pose.orientation
+    values = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in values):
+        raise PoseMessageError("pose holds NaN or infinite values")
+    if q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-12:
+        raise PoseMessageError("pose orientation is a zero quaternion")
+    return float(p.x), float(p.y), yaw_from_quaternion(q.x, q.y, q.z, q.w)
+
+
+def pose_from_odometry(msg, world_frame: str) -> tuple[float, float, float]:
+    """(x, y, yaw) of the chair from a ``nav_msgs/Odometry`` whose header frame must be ``world_frame``."""
+    return planar_pose(msg.pose.pose, msg.header.frame_id, world_frame)

@@ -1,0 +1,124 @@
+"""Small rclpy helpers every node shares: QoS profiles, status reporting, and ``main``."""
+
+from __future__ import annotations
+
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Precomputed whole maps (slope, static): latched like map_server, so a late subscriber still gets them.
+LATCHED_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# Live windows, commands and poses: only the newest matters.
+LIVE_QOS = QoSProfile(
+    depth=5,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+STALE = DiagnosticStatus.STALE
+
+
+class StatusReporter:
+    """Keeps one status per topic of concern, logs a line only when it changes, publishes ``/diagnostics``.
+
+    A node calls ``report(key, level, message)`` as often as it likes; the log
+    gets one line per change (not one per message), and ``/diagnostics`` gets
+    the current statuses on every change and from ``publish()`` (call it at ~1 Hz).
+    """
+
+    def __init__(self, node, hardware_id: str = "lrm_nav", quiet_period: float = 10.0):
+        self._node = node
+        self._hardware_id = hardware_id
+        self._quiet_period = quiet_period
+        self._statuses: dict[str, tuple[bytes, str]] = {}
+        self._last_logged: dict[tuple[str, bytes, str], float] = {}
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+
+    def report(self, key: str, level: bytes, message: str) -> bool:
+        """Set the status of ``key``; returns True when it changed.
+
+        A change is logged unless the same line was logged within the quiet
+        period, so an input that flaps between good and bad logs once, not per message.
+        """
+        previous = self._statuses.get(key)
+        if previous == (level, message):
+            return False
+        self._statuses[key] = (level, message)
+        self.publish()
+        # Recoveries are worth a line; a first OK is not.
+        if level == OK and (previous is None or previous[0] == OK):
+            return True
+        now = time.monotonic()
+        seen = self._last_logged.get((key, level, message))
+        if seen is not None and now - seen < self._quiet_period:
+            return True
+        self._last_logged[(key, level, message)] = now
+        logger = self._node.get_logger()
+        text = f"{key}: {message}"
+        if level == OK:
+            logger.info(text)
+        elif level == WARN:
+            logger.warning(text)
+        else:
+            logger.error(text)
+        return True
+
+    def level(self, key: str) -> bytes | None:
+        """The current level of ``key``, or None when never reported."""
+        status = self._statuses.get(key)
+        return None if status is None else status[0]
+
+    def publish(self, values: dict | None = None) -> None:
+        """Publish every status on ``/diagnostics`` (with optional key/values for the node's summary)."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        name = self._node.get_fully_qualified_name()
+        for key, (level, message) in sorted(self._statuses.items()):
+            status = DiagnosticStatus(level=level, name=f"{name}: {key}", message=message,
+                                      hardware_id=self._hardware_id)
+            if values:
+                status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+            msg.status.append(status)
+        self._pub.publish(msg)
+
+
+def run_node(node_factory, args=None) -> int:
+    """``main()`` of every executable: init, spin until Ctrl-C or shutdown, clean up; exit code 0/1.
+
+    A node that cannot start (missing file, bad parameter) raises a
+    ``NodeStartupError``: one clear log line, exit code 1, no traceback.
+    """
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except NodeStartupError as err:
+        logger = node.get_logger() if node is not None else rclpy.logging.get_logger("lrm_nav")
+        logger.fatal(str(err))
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+class NodeStartupError(RuntimeError):
+    """A node cannot start; its text is the one line the user sees."""

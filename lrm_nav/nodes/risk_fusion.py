@@ -1,0 +1,149 @@
+"""``risk_fusion``: fuses the four hazard layers into ``/lrm/risk/fused`` around the chair.
+
+Subscribes to ``/lrm/risk/{slope,terrain,static,dynamic}`` (slope and static
+latched) and ``/odom``; publishes the fused window at ``rate`` Hz, and also at
+once whenever a live layer (terrain, dynamic) arrives, so new evidence (a person
+stepping in) reaches the controller without waiting up to a period for the next
+tick. Stops publishing while a required layer is missing or a live layer is
+stale, so the controller's watchdog stops the chair.
+"""
+
+from __future__ import annotations
+
+import sys
+from functools import partial
+
+from nav_msgs.msg import OccupancyGrid, Odometry
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+
+from lrm_nav.core.fused_map import LAYER_NAMES, PRECOMPUTED_LAYERS, FusionSettings, RiskFuser
+from lrm_nav.core.fusion import FUSION_METHODS, to_risk_percent
+from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, msg_from_grid
+from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
+from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
+
+# Parameters that may change while the node runs (for experiments); the rest are fixed at start-up.
+_DYNAMIC = ("method", "unknown_risk", "log_odds_eps")
+
+
+class RiskFusionNode(Node):
+    def __init__(self):
+        super().__init__("risk_fusion")
+        fixed = ParameterDescriptor(read_only=True)
+        self.declare_parameter("method", "noisy_or",
+                               ParameterDescriptor(description=f"one of {', '.join(FUSION_METHODS)}"))
+        self.declare_parameter("resolution", 0.30, fixed)
+        self.declare_parameter("window_size", 10.0, fixed)
+        self.declare_parameter("rate", 10.0, fixed)
+        self.declare_parameter("stale_timeout", 1.0, fixed)
+        self.declare_parameter("required_layers", list(LAYER_NAMES), fixed)
+        self.declare_parameter("unknown_risk", 0.0)
+        self.declare_parameter("log_odds_eps", 0.01)
+        self.declare_parameter("world_frame", "map", fixed)
+
+        p = self.get_parameter
+        settings = FusionSettings(
+            method=p("method").value,
+            resolution=float(p("resolution").value),
+            window_size=float(p("window_size").value),
+            stale_timeout=float(p("stale_timeout").value),
+            required_layers=tuple(p("required_layers").value),
+            unknown_risk=float(p("unknown_risk").value),
+            log_odds_eps=float(p("log_odds_eps").value),
+        )
+        rate = float(p("rate").value)
+        try:
+            settings.validate()
+            if not rate > 0.0:
+                raise ValueError(f"rate must be positive, got {rate}")
+        except ValueError as err:
+            raise NodeStartupError(f"invalid parameter: {err}") from None
+        self.world_frame = p("world_frame").value
+        self.period = 1.0 / rate
+        self.fuser = RiskFuser(settings)
+        self.pose = None
+        self.status = StatusReporter(self)
+
+        self.pub = self.create_publisher(OccupancyGrid, "/lrm/risk/fused", LIVE_QOS)
+        for name in LAYER_NAMES:
+            qos = LATCHED_QOS if name in PRECOMPUTED_LAYERS else LIVE_QOS
+            self.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", partial(self._on_layer, name), qos)
+        self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.timer = self.create_timer(self.period, self._on_timer)
+        self.create_timer(1.0, self.status.publish)
+        self.get_logger().info(
+            f"fusing {', '.join(LAYER_NAMES)} by {settings.method} into /lrm/risk/fused: "
+            f"{settings.window_size} m window at {settings.resolution} m, {rate} Hz, frame '{self.world_frame}'")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_layer(self, name: str, msg: OccupancyGrid) -> None:
+        key = f"layer {name}"
+        if msg.header.frame_id != self.world_frame:
+            self.status.report(key, ERROR, f"dropped grid in frame '{msg.header.frame_id}', "
+                                           f"expected world_frame '{self.world_frame}'")
+            return
+        try:
+            risk, geometry = grid_from_msg(msg)
+        except GridMessageError as err:
+            self.status.report(key, ERROR, f"dropped malformed grid: {err}")
+            return
+        now = self._now()
+        self.fuser.update(name, risk, geometry, now)
+        self.status.report(key, OK, f"{geometry.width}x{geometry.height} at {geometry.resolution:.2f} m")
+        # New live evidence goes out at once; the timer restarts, so it only ticks when inputs pause.
+        if name not in PRECOMPUTED_LAYERS:
+            self._publish(now)
+            self.timer.reset()
+
+    def _on_odom(self, msg: Odometry) -> None:
+        try:
+            self.pose = pose_from_odometry(msg, self.world_frame)
+        except PoseMessageError as err:
+            self.status.report("odom", ERROR, f"dropped a message: {err}")
+            return
+        self.status.report("odom", OK, "pose received")
+
+    def _on_timer(self) -> None:
+        self._publish(self._now())
+
+    def _publish(self, now: float) -> None:
+        if self.pose is None:
+            self.status.report("fusion", WARN, "waiting for /odom to centre the window")
+            return
+        reason = self.fuser.blocking_reason(now)
+        if reason is not None:
+            self.status.report("fusion", ERROR if "stale" in reason else WARN, reason)
+            return
+        mu, geometry = self.fuser.fuse_at(self.pose[0], self.pose[1])
+        self.pub.publish(msg_from_grid(to_risk_percent(mu), geometry, self.world_frame,
+                                       self.get_clock().now().to_msg()))
+        self.status.report("fusion", OK, f"publishing {self.fuser.settings.method} fused map")
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        settings = self.fuser.settings
+        changes = {}
+        for param in params:
+            if param.name in _DYNAMIC:
+                changes[param.name] = param.value
+        candidate = FusionSettings(**{**settings.__dict__, **changes})
+        try:
+            candidate.validate()
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        if changes:
+            self.fuser.settings = candidate
+            self.get_logger().info(f"fusion settings changed: {changes}")
+        return SetParametersResult(successful=True)
+
+
+def main(args=None):
+    sys.exit(run_node(RiskFusionNode, args))
+
+
+if __name__ == "__main__":
+    main()

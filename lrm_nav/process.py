@@ -1,0 +1,112 @@
+"""Start and stop node processes by their console scripts: our small stand-in for ``ros2 launch``.
+
+Used by the integration tests, the benchmarks and the bring-up. A node runs
+as its own process, exactly as ``ros2 run lrm_nav <name>`` would run it, with
+its output captured to a log file.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def executable(name: str) -> str:
+    """Path of console script ``name``: beside this interpreter (the venv's bin), else on PATH."""
+    beside = Path(sys.executable).parent / name
+    if beside.exists():
+        return str(beside)
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"console script '{name}' not found beside {sys.executable} or on PATH; "
+                                "is lrm_nav installed (scripts/setup)?")
+    return found
+
+
+class NodeProcess:
+    """One node process: ``name`` [--ros-args --params-file FILE -p k:=v ...], log captured to ``log_path``."""
+
+    def __init__(self, name: str, params_file=None, params: dict | None = None, env: dict | None = None,
+                 log_path=None, ros_args: list | None = None):
+        self.name = name
+        args = [executable(name), "--ros-args"]
+        if params_file is not None:
+            args += ["--params-file", str(params_file)]
+        for key, value in (params or {}).items():
+            args += ["-p", f"{key}:={_param_text(value)}"]
+        args += list(ros_args or [])
+        self.args = args
+        self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
+        self.log_path = Path(log_path) if log_path else None
+        self.proc: subprocess.Popen | None = None
+        self._log_file = None
+
+    def start(self) -> NodeProcess:
+        if self.log_path is not None:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._log_file = open(self.log_path, "wb")
+            out = self._log_file
+        else:
+            out = None
+        self.proc = subprocess.Popen(self.args, env=self.env, stdout=out, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+        return self
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def returncode(self):
+        return None if self.proc is None else self.proc.poll()
+
+    def log(self) -> str:
+        """Everything the node has printed so far (when started with a log path)."""
+        if self.log_path is None or not self.log_path.exists():
+            return ""
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, timeout: float = 5.0):
+        """SIGINT (a clean rclpy shutdown), then SIGKILL after ``timeout``; returns the exit code."""
+        if self.proc is None:
+            return None
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        if self._log_file is not None:
+            self._log_file.close()
+            self._log_file = None
+        return self.proc.returncode
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def _param_text(value) -> str:
+    """A Python value as the YAML text ``-p key:=value`` expects."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_param_text(v) for v in value) + "]"
+    return str(value)
+
+
+def wait_for(predicate, timeout: float, interval: float = 0.02) -> bool:
+    """Poll ``predicate`` until it is true or ``timeout`` seconds pass; returns its last value."""
+    deadline = time.monotonic() + timeout
+    while True:
+        if predicate():
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(interval)

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "lrm_nav"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="lrm_nav team",
+    maintainer_email="lrm-nav@example.org",
+    description="Layered risk mapping and risk-aware MPPI navigation for an autonomous powered wheelchair",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            # One per executable that exists (INTERFACES.md names the full set).
+            "risk_fusion = lrm_nav.nodes.risk_fusion:main",
+        ],
+    },
+)

@@ -1,0 +1,84 @@
+"""OccupancyGrid <-> arrays, and the validation that protects every node."""
+
+import math
+
+import numpy as np
+import pytest
+from nav_msgs.msg import OccupancyGrid, Odometry
+
+from lrm_nav.core.grid import GridGeometry
+from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, msg_from_grid
+from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
+
+
+def test_round_trip_keeps_values_unknowns_and_geometry():
+    g = GridGeometry(0.3, 3, 2, origin_x=-1.5, origin_y=2.1, origin_yaw=0.4)
+    risk = np.array([[0.0, 50.0, np.nan], [100.0, 12.4, 12.6]], dtype=np.float32)
+    msg = msg_from_grid(risk, g, "map")
+    assert msg.header.frame_id == "map"
+    assert list(msg.data) == [0, 50, -1, 100, 12, 13]  # row-major, cell (0,0) first
+    back, g2 = grid_from_msg(msg)
+    assert g2.shape == (2, 3)
+    assert g2.resolution == pytest.approx(0.3)
+    assert (g2.origin_x, g2.origin_y) == pytest.approx((-1.5, 2.1))
+    assert g2.origin_yaw == pytest.approx(0.4)
+    assert np.isnan(back[0, 2])
+    assert back[1, 0] == 100.0
+
+
+def make_msg(width=2, height=2, data=None, resolution=0.3):
+    msg = OccupancyGrid()
+    msg.header.frame_id = "map"
+    msg.info.resolution = resolution
+    msg.info.width = width
+    msg.info.height = height
+    msg.info.origin.orientation.w = 1.0
+    msg.data = [0] * (width * height) if data is None else data
+    return msg
+
+
+def test_wrong_data_length_is_rejected_with_the_reason():
+    with pytest.raises(GridMessageError, match=r"3 cells but width\*height is 2\*2=4"):
+        grid_from_msg(make_msg(data=[0, 0, 0]))
+
+
+@pytest.mark.parametrize("resolution", [0.0, -0.3, math.nan])
+def test_non_positive_resolution_is_rejected(resolution):
+    with pytest.raises(GridMessageError, match="resolution must be positive"):
+        grid_from_msg(make_msg(resolution=resolution))
+
+
+def test_values_outside_the_range_are_rejected():
+    with pytest.raises(GridMessageError, match="outside -1..100"):
+        grid_from_msg(make_msg(data=[0, 101, 0, 0]))
+    with pytest.raises(GridMessageError, match="outside -1..100"):
+        grid_from_msg(make_msg(data=[0, -5, 0, 0]))
+
+
+def test_tilted_grid_is_rejected():
+    msg = make_msg()
+    msg.info.origin.orientation.x = 0.3
+    msg.info.origin.orientation.w = 0.95
+    with pytest.raises(GridMessageError, match="roll or pitch"):
+        grid_from_msg(msg)
+
+
+def test_empty_grid_is_valid():
+    risk, g = grid_from_msg(make_msg(width=0, height=0, data=[]))
+    assert risk.shape == (0, 0)
+
+
+def test_odometry_frame_and_values_are_checked():
+    msg = Odometry()
+    msg.header.frame_id = "map"
+    msg.pose.pose.position.x = 1.0
+    msg.pose.pose.orientation.z = math.sin(0.25)
+    msg.pose.pose.orientation.w = math.cos(0.25)
+    assert pose_from_odometry(msg, "map") == pytest.approx((1.0, 0.0, 0.5))
+    msg.header.frame_id = "odom"
+    with pytest.raises(PoseMessageError, match="frame 'odom', expected world_frame 'map'"):
+        pose_from_odometry(msg, "map")
+    msg.header.frame_id = "map"
+    msg.pose.pose.position.y = math.nan
+    with pytest.raises(PoseMessageError, match="NaN"):
+        pose_from_odometry(msg, "map")
