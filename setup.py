@@ -24,6 +24,7 @@ setup(
         "console_scripts": [
             # One per executable that exists (INTERFACES.md names the full set).
             "risk_fusion = lrm_nav.nodes.risk_fusion:main",
+            "slope_layer = lrm_nav.nodes.slope_layer:main",
         ],
     },
 )

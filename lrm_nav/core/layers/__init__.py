@@ -1,0 +1,1 @@
+"""One module per hazard layer: each turns its input (DEM, labels + depth, cloud, depth) into a risk array."""
