@@ -25,6 +25,7 @@ setup(
             # One per executable that exists (INTERFACES.md names the full set).
             "risk_fusion = lrm_nav.nodes.risk_fusion:main",
             "slope_layer = lrm_nav.nodes.slope_layer:main",
+            "terrain_layer = lrm_nav.nodes.terrain_layer:main",
         ],
     },
 )

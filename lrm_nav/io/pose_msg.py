@@ -27,3 +27,19 @@ def planar_pose(pose, frame_id: str, world_frame: str) -> tuple[float, float, fl
 def pose_from_odometry(msg, world_frame: str) -> tuple[float, float, float]:
     """(x, y, yaw) of the chair from a ``nav_msgs/Odometry`` whose header frame must be ``world_frame``."""
     return planar_pose(msg.pose.pose, msg.header.frame_id, world_frame)
+
+
+def pose3_from_odometry(msg, world_frame: str):
+    """The full 3-D pose of ``base_link`` in ``world_frame`` from a ``nav_msgs/Odometry`` (validated)."""
+    import numpy as np
+
+    from lrm_nav.core.camera import Pose3, rotation_quaternion
+
+    planar_pose(msg.pose.pose, msg.header.frame_id, world_frame)  # raises on a bad frame or values
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    return Pose3(rotation_quaternion(q.x, q.y, q.z, q.w), np.array([p.x, p.y, p.z], dtype=np.float64))
+
+
+def stamp_seconds(stamp) -> float:
+    """A ``builtin_interfaces/Time`` in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9

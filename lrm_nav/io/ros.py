@@ -6,6 +6,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -108,9 +109,10 @@ def run_node(node_factory, args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except NodeStartupError as err:
+    except (NodeStartupError, ParameterException) as err:
+        # A parameter of the wrong type in a params file is a user error too: one line, no traceback.
         logger = node.get_logger() if node is not None else rclpy.logging.get_logger("lrm_nav")
-        logger.fatal(str(err))
+        logger.fatal(str(err) if isinstance(err, NodeStartupError) else f"invalid parameter: {err}")
         code = 1
     finally:
         if node is not None:

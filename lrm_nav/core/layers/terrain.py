@@ -1,0 +1,95 @@
+"""Semantic traversability: class ids + depth -> cost per cell of the live window.
+
+Each valid pixel (depth within range, a class with a cost) is back-projected
+to the world and dropped into its cell; a cell takes the highest cost seen in
+it in the newest frame, and a cell out of view keeps its last cost for
+``memory`` seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3, max_into_grid
+from lrm_nav.core.layers.rolling import RollingGrid
+
+
+class CostTableError(ValueError):
+    """A class-to-cost table that does not cover the model's classes; the text says which."""
+
+
+class CostTable:
+    """Class id -> cost (0..100; NaN for a class that is dropped, such as sky)."""
+
+    def __init__(self, names: list[str], costs: np.ndarray):
+        self.names = names
+        self.costs = np.asarray(costs, dtype=np.float32)
+
+    @classmethod
+    def from_mapping(cls, classes: dict, labels: dict | None = None) -> CostTable:
+        """``classes``: {id: [name, cost or None]}; every id 0..n-1 must be there. ``labels`` ({id: name},
+        e.g. the model's id2label) must name the same classes."""
+        ids = sorted(int(i) for i in classes)
+        n = len(labels) if labels is not None else (ids[-1] + 1 if ids else 0)
+        missing = sorted(set(range(n)) - set(ids))
+        if missing or n == 0:
+            raise CostTableError(f"cost table has no cost for class ids {missing[:20]}"
+                                 f"{' ...' if len(missing) > 20 else ''}")
+        names, costs = [], np.full(max(n, ids[-1] + 1), np.nan, dtype=np.float32)
+        for i in range(n):
+            entry = classes.get(i, classes.get(str(i)))
+            if not isinstance(entry, (list, tuple)) or len(entry) != 2:
+                raise CostTableError(f"class {i}: expected [name, cost], got {entry!r}")
+            name, cost = str(entry[0]).strip(), entry[1]
+            if labels is not None:
+                label = str(labels.get(i, labels.get(str(i), ""))).strip()
+                if label.lower() != name.lower():
+                    raise CostTableError(f"class {i} is '{label}' in the model but '{name}' in the cost table")
+            if cost is not None:
+                if not isinstance(cost, (int, float)) or not 0 <= cost <= 100:
+                    raise CostTableError(f"class {i} ({name}): cost must be 0..100 or null, got {cost!r}")
+                costs[i] = float(cost)
+            names.append(name)
+        return cls(names, costs)
+
+    def lookup(self, labels: np.ndarray) -> np.ndarray:
+        """Cost of each class id (NaN for dropped classes and ids beyond the table)."""
+        labels = np.asarray(labels)
+        out = np.full(labels.shape, np.nan, dtype=np.float32)
+        known = (labels >= 0) & (labels < self.costs.size)
+        out[known] = self.costs[labels[known]]
+        return out
+
+
+class TerrainMapper:
+    """The terrain layer's state: one rolling window of costs fed by any number of cameras."""
+
+    def __init__(self, table: CostTable, window_size: float, resolution: float, memory: float,
+                 min_range: float, max_range: float, max_height: float = 1.8):
+        self.table = table
+        self.grid = RollingGrid(window_size, resolution)
+        self.memory = memory
+        self.min_range = min_range
+        self.max_range = max_range
+        self.max_height = max_height
+
+    def add_frame(self, camera: DepthCamera, labels: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics,
+                  base_in_world: Pose3, now: float) -> int:
+        """Fold one camera's frame into the window (centred on the chair); returns the cells it set."""
+        if labels.shape != depth_m.shape:
+            raise ValueError(f"label image {labels.shape[::-1]} and depth image {depth_m.shape[::-1]} differ in size")
+        self.grid.recentre(base_in_world.translation[0], base_in_world.translation[1])
+        mask, points, height = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range,
+                                                   self.max_range)
+        cost = self.table.lookup(labels[mask])
+        # Dropped classes, and anything above the chair's clearance (an awning, a tent roof), say nothing.
+        keep = np.isfinite(cost) & (height <= self.max_height)
+        frame = max_into_grid(self.grid.geometry, points[keep, 0], points[keep, 1], cost[keep])
+        seen = np.isfinite(frame)
+        self.grid.set(seen, frame, now)
+        return int(seen.sum())
+
+    def window(self, x: float, y: float, now: float):
+        """(cost grid 0..100 with NaN unknown, geometry) around the chair at (x, y)."""
+        geometry = self.grid.recentre(x, y)
+        return self.grid.recent(now, self.memory), geometry

@@ -1,0 +1,39 @@
+"""A short history of the chair's pose, to find where it was when an image was taken."""
+
+from __future__ import annotations
+
+from bisect import bisect_left
+from collections import deque
+
+
+class PoseHistory:
+    """(time s, pose) pairs in arrival order, the last ``horizon`` seconds of them."""
+
+    def __init__(self, horizon: float = 2.0):
+        self.horizon = horizon
+        self._times: deque = deque()
+        self._poses: deque = deque()
+
+    def add(self, t: float, pose) -> None:
+        if self._times and t < self._times[-1]:
+            # Time went backwards (a replayed bag looped): start again.
+            self._times.clear()
+            self._poses.clear()
+        self._times.append(t)
+        self._poses.append(pose)
+        while self._times and self._times[0] < t - self.horizon:
+            self._times.popleft()
+            self._poses.popleft()
+
+    def latest(self):
+        """(time, pose) of the newest pose, or None."""
+        return (self._times[-1], self._poses[-1]) if self._times else None
+
+    def at(self, t: float, tolerance: float):
+        """The pose nearest in time to ``t`` if within ``tolerance`` seconds, else None."""
+        if not self._times:
+            return None
+        times = list(self._times)
+        i = bisect_left(times, t)
+        best = min((j for j in (i - 1, i) if 0 <= j < len(times)), key=lambda j: abs(times[j] - t))
+        return self._poses[best] if abs(times[best] - t) <= tolerance else None

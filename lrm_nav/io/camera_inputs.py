@@ -1,0 +1,171 @@
+"""The RGB-D camera inputs the camera layers (terrain, dynamic) share: parameters, subscriptions, pairing.
+
+Per camera namespace ``ns``: ``ns/depth/image_raw``, ``ns/color/camera_info``
+and, as needed, ``ns/color/image_raw`` or ``ns/segmentation/image_raw``. The
+newest depth image is paired with the colour (or label) image of the same
+stamp (within ``sync_slop``); a bad encoding or size is one error line per
+topic and the frame is dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+
+from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
+from lrm_nav.io.image_msg import (ImageMessageError, color_from_msg, depth_from_msg, intrinsics_from_msg,
+                                  labels_from_msg)
+from lrm_nav.core.pose_history import PoseHistory
+from lrm_nav.io.pose_msg import PoseMessageError, pose3_from_odometry, stamp_seconds
+from lrm_nav.io.ros import ERROR, OK
+
+_DOUBLES = ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY)
+# A forward-facing camera on a seat rail: 0.3 m ahead of the drive axle, 0.6 m up, pitched 0.35 rad down.
+DEFAULT_XYZ = [0.3, 0.0, 0.6]
+DEFAULT_RPY = [0.0, 0.35, 0.0]
+
+
+def mount_param(ns: str, key: str) -> str:
+    """The parameter name of camera ``ns``'s ``key`` (xyz or rpy): ``cam_left.xyz`` for ``/cam_left``."""
+    return ns.strip("/").replace("/", ".") + "." + key
+
+
+def declare_cameras(node) -> dict[str, DepthCamera]:
+    """Declare ``cameras`` and each one's ``<ns>.xyz`` / ``<ns>.rpy``; returns ns -> DepthCamera."""
+    node.declare_parameter("cameras", ["camera"])
+    cameras = {}
+    for ns in node.get_parameter("cameras").value:
+        xyz = node.declare_parameter(mount_param(ns, "xyz"), DEFAULT_XYZ, _DOUBLES).value
+        rpy = node.declare_parameter(mount_param(ns, "rpy"), DEFAULT_RPY, _DOUBLES).value
+        if len(xyz) != 3 or len(rpy) != 3:
+            raise ValueError(f"camera {ns}: xyz and rpy need 3 values each, got {list(xyz)} and {list(rpy)}")
+        cameras[ns] = DepthCamera(Pose3.from_xyz_rpy(xyz, rpy))
+    if not cameras:
+        raise ValueError("cameras is empty; name at least one camera namespace")
+    return cameras
+
+
+@dataclass
+class CameraFrame:
+    camera: str
+    stamp: float  # s, the depth image's header stamp
+    depth_m: np.ndarray
+    intrinsics: Intrinsics
+    image: np.ndarray | None  # RGB (h, w, 3) or class ids (h, w), as asked for
+
+
+class CameraInputs:
+    """Subscribes to every camera's topics and hands out each new, well-formed, paired frame once."""
+
+    def __init__(self, node, status, cameras, image_kind: str | None, sync_slop: float = 0.05):
+        if image_kind not in (None, "color", "labels"):
+            raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
+        self._status = status
+        self._kind = image_kind
+        self._slop = sync_slop
+        self._newest: dict[str, dict[str, object]] = {}
+        self._used: dict[str, object] = {}
+        for ns in cameras:
+            base = ns.rstrip("/")
+            topics = {"depth": f"{base}/depth/image_raw", "info": f"{base}/color/camera_info"}
+            if image_kind == "color":
+                topics["image"] = f"{base}/color/image_raw"
+            elif image_kind == "labels":
+                topics["image"] = f"{base}/segmentation/image_raw"
+            self._newest[ns] = {}
+            for role, topic in topics.items():
+                msg_type = CameraInfo if role == "info" else Image
+                node.create_subscription(msg_type, topic, self._keeper(ns, role), qos_profile_sensor_data)
+
+    def _keeper(self, ns, role):
+        def keep(msg):
+            self._newest[ns][role] = msg
+        return keep
+
+    def take(self) -> list[CameraFrame]:
+        """The frames that arrived since the last call, one per camera at most, decoded and checked."""
+        frames = []
+        for ns, newest in self._newest.items():
+            depth_msg = newest.get("depth")
+            if depth_msg is None or self._used.get(ns) is depth_msg:
+                continue
+            info_msg = newest.get("info")
+            image_msg = newest.get("image")
+            if info_msg is None or (self._kind is not None and image_msg is None):
+                continue  # not all of the camera's topics have arrived yet
+            stamp = stamp_seconds(depth_msg.header.stamp)
+            if self._kind is not None and abs(stamp_seconds(image_msg.header.stamp) - stamp) > self._slop:
+                continue  # its partner image is not here yet; the next tick will pair them
+            self._used[ns] = depth_msg
+            frame = self._decode(ns, stamp, depth_msg, info_msg, image_msg)
+            if frame is not None:
+                frames.append(frame)
+        return frames
+
+    def _decode(self, ns, stamp, depth_msg, info_msg, image_msg):
+        base = ns.rstrip("/")
+        try:
+            depth = depth_from_msg(depth_msg)
+        except ImageMessageError as err:
+            self._status.report(f"{base}/depth/image_raw", ERROR, f"frame dropped: {err}")
+            return None
+        self._status.report(f"{base}/depth/image_raw", OK, "depth ok")
+        try:
+            intrinsics = intrinsics_from_msg(info_msg)
+        except ImageMessageError as err:
+            self._status.report(f"{base}/color/camera_info", ERROR, f"frame dropped: {err}")
+            return None
+        if (intrinsics.height, intrinsics.width) != depth.shape:
+            self._status.report(f"{base}/color/camera_info", ERROR,
+                                f"frame dropped: camera_info is {intrinsics.width}x{intrinsics.height} but depth "
+                                f"is {depth.shape[1]}x{depth.shape[0]}")
+            return None
+        self._status.report(f"{base}/color/camera_info", OK, "camera_info ok")
+        image = None
+        if self._kind is not None:
+            topic = f"{base}/{'color' if self._kind == 'color' else 'segmentation'}/image_raw"
+            try:
+                image = color_from_msg(image_msg) if self._kind == "color" else labels_from_msg(image_msg)
+            except ImageMessageError as err:
+                self._status.report(topic, ERROR, f"frame dropped: {err}")
+                return None
+            if image.shape[:2] != depth.shape:
+                self._status.report(topic, ERROR, f"frame dropped: image is {image.shape[1]}x{image.shape[0]} "
+                                                  f"but depth is {depth.shape[1]}x{depth.shape[0]}")
+                return None
+            self._status.report(topic, OK, "image ok")
+        return CameraFrame(ns, stamp, depth, intrinsics, image)
+
+
+class OdomTracker:
+    """``/odom`` into a pose history, so each image is placed where the chair was when it was taken."""
+
+    def __init__(self, node, status, world_frame: str, horizon: float = 2.0):
+        self._node = node
+        self._status = status
+        self._world_frame = world_frame
+        self.history = PoseHistory(horizon)
+        self.received_at = None  # node-clock seconds of the newest good message
+        node.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+
+    def _on_odom(self, msg):
+        try:
+            pose = pose3_from_odometry(msg, self._world_frame)
+        except PoseMessageError as err:
+            self._status.report("odom", ERROR, f"dropped a message: {err}")
+            return
+        self._status.report("odom", OK, "pose received")
+        self.history.add(stamp_seconds(msg.header.stamp), pose)
+        self.received_at = self._node.get_clock().now().nanoseconds * 1e-9
+
+    def pose_at(self, stamp: float, tolerance: float = 0.1):
+        """The pose nearest ``stamp``; an unstamped image (0) takes the newest pose."""
+        if stamp == 0.0:
+            latest = self.history.latest()
+            return None if latest is None else latest[1]
+        return self.history.at(stamp, tolerance)
