@@ -26,6 +26,7 @@ setup(
             "risk_fusion = lrm_nav.nodes.risk_fusion:main",
             "slope_layer = lrm_nav.nodes.slope_layer:main",
             "terrain_layer = lrm_nav.nodes.terrain_layer:main",
+            "static_layer = lrm_nav.nodes.static_layer:main",
         ],
     },
 )

@@ -7,6 +7,7 @@ its output captured to a log file.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -98,6 +99,9 @@ def _param_text(value) -> str:
         return "true" if value else "false"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_param_text(v) for v in value) + "]"
+    if isinstance(value, str):
+        # A JSON string is a YAML double-quoted string: "[[0, 1]]" stays a string, not a list.
+        return json.dumps(value)
     return str(value)
 
 
