@@ -27,6 +27,7 @@ setup(
             "slope_layer = lrm_nav.nodes.slope_layer:main",
             "terrain_layer = lrm_nav.nodes.terrain_layer:main",
             "static_layer = lrm_nav.nodes.static_layer:main",
+            "dynamic_layer = lrm_nav.nodes.dynamic_layer:main",
         ],
     },
 )

@@ -22,7 +22,7 @@ from lrm_nav.io.image_msg import (ImageMessageError, color_from_msg, depth_from_
                                   labels_from_msg)
 from lrm_nav.core.pose_history import PoseHistory
 from lrm_nav.io.pose_msg import PoseMessageError, pose3_from_odometry, stamp_seconds
-from lrm_nav.io.ros import ERROR, OK
+from lrm_nav.io.ros import ERROR, OK, WARN
 
 _DOUBLES = ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY)
 # A forward-facing camera on a seat rail: 0.3 m ahead of the drive axle, 0.6 m up, pitched 0.35 rad down.
@@ -169,3 +169,21 @@ class OdomTracker:
             latest = self.history.latest()
             return None if latest is None else latest[1]
         return self.history.at(stamp, tolerance)
+
+
+def placed_frames(inputs: CameraInputs, odom: OdomTracker, status, now: float, odom_timeout: float, key: str):
+    """The new camera frames, each with the chair's pose when it was taken; none while /odom is stale."""
+    frames = inputs.take()
+    if not frames:
+        return []
+    if odom.received_at is None or now - odom.received_at > odom_timeout:
+        status.report(key, WARN, "no fresh /odom: frames dropped, layer not published")
+        return []
+    placed = []
+    for frame in frames:
+        pose = odom.pose_at(frame.stamp)
+        if pose is None:
+            status.report(key, WARN, f"{frame.camera}: no pose near the frame's stamp; frame dropped")
+        else:
+            placed.append((frame, pose))
+    return placed

@@ -17,10 +17,10 @@ from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 
 from lrm_nav.core.layers.terrain import CostTable, CostTableError, TerrainMapper
-from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras
+from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames
 from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.paths import config_path
-from lrm_nav.io.ros import LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
+from lrm_nav.io.ros import LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
 
 LABEL_SOURCES = ("segformer", "topic")
 
@@ -43,7 +43,7 @@ class TerrainLayerNode(Node):
         self.declare_parameter("label_source", "segformer")
         self.declare_parameter("model_path", "")
         self.declare_parameter("device", "auto")
-        self.declare_parameter("cost_table", str(config_path("ade20k_costs.yaml")))
+        self.declare_parameter("cost_table", "")  # empty: the package's config/ade20k_costs.yaml
         self.declare_parameter("min_range", 0.3)
         self.declare_parameter("max_range", 8.0)
         self.declare_parameter("memory", 5.0)
@@ -82,7 +82,7 @@ class TerrainLayerNode(Node):
                 except SegmenterError as err:
                     raise ValueError(str(err)) from None
                 labels = self.segmenter.id2label
-            table = load_cost_table(p("cost_table"), labels)
+            table = load_cost_table(p("cost_table") or config_path("ade20k_costs.yaml"), labels)
         except (ValueError, CostTableError) as err:
             raise NodeStartupError(f"terrain_layer cannot start: {err}") from None
 
@@ -101,20 +101,8 @@ class TerrainLayerNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_timer(self) -> None:
-        frames = self.inputs.take()
-        if not frames:
-            return
         now = self._now()
-        if self.odom.received_at is None or now - self.odom.received_at > self.odom_timeout:
-            self.status.report("terrain", WARN, "no fresh /odom: frames dropped, layer not published")
-            return
-        placed = []
-        for frame in frames:
-            pose = self.odom.pose_at(frame.stamp)
-            if pose is None:
-                self.status.report("terrain", WARN, f"{frame.camera}: no pose near the frame's stamp; dropped")
-            else:
-                placed.append((frame, pose))
+        placed = placed_frames(self.inputs, self.odom, self.status, now, self.odom_timeout, "terrain")
         if not placed:
             return
         if self.segmenter is not None:
