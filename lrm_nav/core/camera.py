@@ -93,37 +93,66 @@ class DepthCamera:
         return self._rays
 
     def back_project(self, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
-                     min_range: float, max_range: float):
+                     min_range: float, max_range: float) -> Projection:
         """Valid pixels of ``depth_m`` (metres along the optical axis; 0, NaN, inf are no return) to points.
 
-        Returns (mask (h, w) of the pixels used, world xyz (n, 3) float32, height of each point above the
-        ``base_link`` ground plane (n,)). Valid: min_range <= depth <= max_range.
+        Valid: min_range <= depth <= max_range. Returns their world x, y and their height above the
+        ``base_link`` ground plane (what the layers need; a world z is never used), float32, in the order
+        of ``depth_m[mask]``.
         """
         if depth_m.shape != (intrinsics.height, intrinsics.width):
             raise ValueError(f"depth image {depth_m.shape[::-1]} does not match camera_info "
                              f"{intrinsics.width}x{intrinsics.height}")
         rx, ry = self.optical_rays(intrinsics)
         with np.errstate(invalid="ignore"):
-            mask = np.isfinite(depth_m) & (depth_m >= min_range) & (depth_m <= max_range)
-        d = depth_m[mask].astype(np.float32)
-        # Optical point d * (rx, ry, 1) -> base_link -> world, without building an (n, 3) intermediate.
+            # NaN compares false and inf exceeds max_range: one test drops every kind of no-return.
+            mask = (depth_m >= min_range) & (depth_m <= max_range)
+        d = depth_m[mask].astype(np.float32, copy=False)
+        rxv, ryv = rx[mask], ry[mask]
         cam_in_base = Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)
         cam_in_world = base_in_world @ cam_in_base
-        rxv, ryv = rx[mask], ry[mask]
-        out = np.empty((d.size, 3), dtype=np.float32)
-        R, t = cam_in_world.rotation.astype(np.float32), cam_in_world.translation.astype(np.float32)
-        for axis in range(3):
-            out[:, axis] = d * (R[axis, 0] * rxv + R[axis, 1] * ryv + R[axis, 2]) + t[axis]
-        Rb, tb = cam_in_base.rotation.astype(np.float32), cam_in_base.translation.astype(np.float32)
-        height = d * (Rb[2, 0] * rxv + Rb[2, 1] * ryv + Rb[2, 2]) + tb[2]
-        return mask, out, height
+
+        def axis(pose: Pose3, i: int) -> np.ndarray:
+            # Optical point d * (rx, ry, 1), row i of the transform, without an (n, 3) intermediate.
+            r = pose.rotation[i].astype(np.float32)
+            return d * (r[0] * rxv + r[1] * ryv + r[2]) + np.float32(pose.translation[i])
+
+        return Projection(mask, axis(cam_in_world, 0), axis(cam_in_world, 1), axis(cam_in_base, 2),
+                          cam_in_world.translation.copy())
 
 
-def max_into_grid(geometry, x: np.ndarray, y: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """The highest of ``values`` at points (x, y) in each cell of ``geometry``; NaN where no point fell."""
-    col, row = geometry.world_to_cell(x, y)
-    inside = geometry.contains_cell(col, row)
+@dataclass
+class Projection:
+    """Back-projected pixels: which were valid, their world x, y and their height above the chair's ground."""
+
+    mask: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    height: np.ndarray
+    origin: np.ndarray  # the camera's optical centre in the world
+
+    def cells(self, geometry, keep=None) -> np.ndarray:
+        """Flat cell index (row * width + col) in ``geometry`` of each point (or of the ``keep`` ones); -1 off it."""
+        x, y = (self.x, self.y) if keep is None else (self.x[keep], self.y[keep])
+        return cell_index(geometry, x, y)
+
+
+def cell_index(geometry, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Flat cell index of world points in an axis-aligned ``geometry``; -1 for points off the grid."""
+    inv = np.float32(1.0 / geometry.resolution)
+    w, h = geometry.width, geometry.height
+    # Clipped to just outside the grid first, so the int32 casts below cannot overflow.
+    u = np.floor(np.clip((x - np.float32(geometry.origin_x)) * inv, -1, w)).astype(np.int32)
+    v = np.floor(np.clip((y - np.float32(geometry.origin_y)) * inv, -1, h)).astype(np.int32)
+    # As unsigned, -1 is huge: one comparison per axis tests both bounds.
+    inside = (u.view(np.uint32) < w) & (v.view(np.uint32) < h)
+    return np.where(inside, v * w + u, -1)
+
+
+def max_into_grid(geometry, cells: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The highest of ``values`` per cell (flat indices from ``cell_index``; -1 ignored); NaN where none fell."""
+    on = cells >= 0
     flat = np.full(geometry.width * geometry.height, -np.inf, dtype=np.float32)
-    np.maximum.at(flat, row[inside] * geometry.width + col[inside], values[inside].astype(np.float32))
+    np.maximum.at(flat, cells[on], values[on].astype(np.float32, copy=False))
     flat[np.isneginf(flat)] = np.nan
     return flat.reshape(geometry.shape)

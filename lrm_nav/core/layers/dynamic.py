@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
+from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3, cell_index
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.layers.rolling import RollingGrid
 
@@ -67,36 +67,30 @@ class DynamicMapper:
         x0, y0 = base_in_world.translation[0], base_in_world.translation[1]
         window = self.hits.recentre(x0, y0)
         self.free.recentre(x0, y0)
-        mask, points, height = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range,
-                                                   self.max_range)
-        col, row = window.world_to_cell(points[:, 0], points[:, 1])
-        inside = window.contains_cell(col, row)
-        band = inside & (height >= self.z_min) & (height <= self.z_max)
-        counts = np.bincount(row[band] * window.width + col[band], minlength=window.width * window.height)
+        proj = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range, self.max_range)
+        band = (proj.height >= self.z_min) & (proj.height <= self.z_max)
+        cells = proj.cells(window, band)
+        counts = np.bincount(cells[cells >= 0], minlength=window.width * window.height)
         detected = (counts >= self.min_points).reshape(window.shape) & ~self._near_static(window)
 
         # See-through: sample a subset of rays from the camera to their returns, stopping one cell short.
-        cam = base_in_world @ Pose3(camera.mount.rotation, camera.mount.translation)
-        cx, cy = cam.translation[0], cam.translation[1]
+        cx, cy = float(proj.origin[0]), float(proj.origin[1])
         cam_height = camera.mount.translation[2]
-        stride = max(1, len(points) // self.max_rays)
-        rays = points[::stride]
-        ray_heights = height[::stride]
-        dist = np.hypot(rays[:, 0] - cx, rays[:, 1] - cy)
+        stride = max(1, proj.x.size // self.max_rays)
+        rx, ry, ray_heights = proj.x[::stride], proj.y[::stride], proj.height[::stride]
+        dist = np.hypot(rx - cx, ry - cy)
         step = window.resolution / 2.0
         n_steps = int(math.ceil(self.max_range / step))
-        t = (np.arange(n_steps) + 0.5) * step  # metres along the ground track of each ray
-        along = t[None, :] / np.maximum(dist[:, None], 1e-6)
-        usable = (t[None, :] < dist[:, None] - window.resolution)
+        t = ((np.arange(n_steps) + 0.5) * step).astype(np.float32)  # metres along each ray's ground track
+        along = t[None, :] / np.maximum(dist[:, None], np.float32(1e-6))
+        usable = t[None, :] < dist[:, None] - np.float32(window.resolution)
         # The ray's height where it passes: above the clearance band it proves nothing about the cell.
-        passing = cam_height + along * (ray_heights[:, None] - cam_height)
-        usable &= passing <= self.z_max
-        sx = cx + along * (rays[:, 0:1] - cx)
-        sy = cy + along * (rays[:, 1:2] - cy)
-        fcol, frow = window.world_to_cell(sx[usable], sy[usable])
-        ok = window.contains_cell(fcol, frow)
+        usable &= cam_height + along * (ray_heights[:, None] - cam_height) <= self.z_max
+        sx = cx + along * (rx[:, None] - cx)
+        sy = cy + along * (ry[:, None] - cy)
+        free_cells = cell_index(window, sx[usable], sy[usable])
         seen_free = np.zeros(window.width * window.height, dtype=bool)
-        seen_free[frow[ok] * window.width + fcol[ok]] = True
+        seen_free[free_cells[free_cells >= 0]] = True
         seen_free = seen_free.reshape(window.shape) & ~detected
         self.hits.set(detected, LETHAL, now)
         self.free.set(seen_free, 0.0, now)

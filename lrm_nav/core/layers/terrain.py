@@ -24,6 +24,9 @@ class CostTable:
     def __init__(self, names: list[str], costs: np.ndarray):
         self.names = names
         self.costs = np.asarray(costs, dtype=np.float32)
+        # A lookup table over every mono16 id (the last entry catches larger ones): one gather per frame.
+        self._lut = np.full(65537, np.nan, dtype=np.float32)
+        self._lut[: self.costs.size] = self.costs
 
     @classmethod
     def from_mapping(cls, classes: dict, labels: dict | None = None) -> CostTable:
@@ -53,12 +56,8 @@ class CostTable:
         return cls(names, costs)
 
     def lookup(self, labels: np.ndarray) -> np.ndarray:
-        """Cost of each class id (NaN for dropped classes and ids beyond the table)."""
-        labels = np.asarray(labels)
-        out = np.full(labels.shape, np.nan, dtype=np.float32)
-        known = (labels >= 0) & (labels < self.costs.size)
-        out[known] = self.costs[labels[known]]
-        return out
+        """Cost of each class id (ids are >= 0; NaN for dropped classes and ids beyond the table)."""
+        return np.take(self._lut, labels, mode="clip")
 
 
 class TerrainMapper:
@@ -79,12 +78,11 @@ class TerrainMapper:
         if labels.shape != depth_m.shape:
             raise ValueError(f"label image {labels.shape[::-1]} and depth image {depth_m.shape[::-1]} differ in size")
         self.grid.recentre(base_in_world.translation[0], base_in_world.translation[1])
-        mask, points, height = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range,
-                                                   self.max_range)
-        cost = self.table.lookup(labels[mask])
+        proj = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range, self.max_range)
+        cost = self.table.lookup(labels[proj.mask])
         # Dropped classes, and anything above the chair's clearance (an awning, a tent roof), say nothing.
-        keep = np.isfinite(cost) & (height <= self.max_height)
-        frame = max_into_grid(self.grid.geometry, points[keep, 0], points[keep, 1], cost[keep])
+        keep = np.isfinite(cost) & (proj.height <= self.max_height)
+        frame = max_into_grid(self.grid.geometry, proj.cells(self.grid.geometry, keep), cost[keep])
         seen = np.isfinite(frame)
         self.grid.set(seen, frame, now)
         return int(seen.sum())
