@@ -1,0 +1,63 @@
+"""A small kinematic world for controller tests: a world risk grid, the window around the chair, and an
+exact check of the chair's outline against lethal cells."""
+
+import math
+
+import numpy as np
+
+from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.mppi.controller import REACHED, ControllerSettings, NavigationController
+from lrm_nav.core.q500m import Footprint
+
+WORLD = GridGeometry(0.3, 100, 70, -9.0, -10.5)  # x in [-9, 21], y in [-10.5, 10.5]
+
+
+def world_grid():
+    return np.zeros(WORLD.shape, dtype=np.float32)
+
+
+def fill(mu, xmin, xmax, ymin, ymax, value):
+    x, y = WORLD.cell_centers()
+    mu[(x > xmin) & (x < xmax) & (y > ymin) & (y < ymax)] = value
+    return mu
+
+
+def outline_hits_lethal(mu, pose, footprint=Footprint()):
+    """True when any part of the (unpadded) outline at ``pose`` lies in a lethal cell: 2 cm sampling."""
+    hl, hw = footprint.length / 2, footprint.width / 2
+    u, v = np.meshgrid(np.arange(-hl, hl + 1e-9, 0.02), np.arange(-hw, hw + 1e-9, 0.02))
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    x = pose[0] + c * u - s * v
+    y = pose[1] + s * u + c * v
+    col, row = WORLD.world_to_cell(x, y)
+    return bool((mu[row, col] >= 1.0).any())
+
+
+def drive(mu, goal, settings=None, start=(0.0, 0.0, 0.0), steps=400, precomputed=False):
+    """Close the loop: window around the chair -> controller -> perfect unicycle. Returns (poses, decisions)."""
+    settings = settings or ControllerSettings()
+    ctrl = NavigationController(settings)
+    if precomputed:
+        ctrl.set_precomputed("static", np.where(mu >= 1.0, 100.0, 0.0).astype(np.float32), WORLD)
+        ctrl.set_precomputed("slope", np.where(mu < 1.0, mu * 100.0, 0.0).astype(np.float32), WORLD)
+    ctrl.set_goal(*goal)
+    pose = np.array(start, dtype=np.float64)
+    velocity = (0.0, 0.0)
+    dt = settings.mppi.dt
+    poses, decisions = [pose.copy()], []
+    for i in range(steps):
+        window = GridGeometry.rolling_window(pose[0], pose[1], 10.0, 0.3)
+        col0 = int(round((window.origin_x - WORLD.origin_x) / 0.3))
+        row0 = int(round((window.origin_y - WORLD.origin_y) / 0.3))
+        ctrl.set_fused(mu[row0 : row0 + window.height, col0 : col0 + window.width], window)
+        decision = ctrl.step(tuple(pose), velocity, now=i * dt)
+        decisions.append(decision)
+        if decision.state == REACHED:
+            break
+        v, w = decision.command
+        pose[0] += v * math.cos(pose[2]) * dt
+        pose[1] += v * math.sin(pose[2]) * dt
+        pose[2] += w * dt
+        velocity = (v, w)
+        poses.append(pose.copy())
+    return np.array(poses), decisions
