@@ -28,6 +28,8 @@ setup(
             "terrain_layer = lrm_nav.nodes.terrain_layer:main",
             "static_layer = lrm_nav.nodes.static_layer:main",
             "dynamic_layer = lrm_nav.nodes.dynamic_layer:main",
+            "mppi_controller = lrm_nav.nodes.mppi_controller:main",
+            "q500m_base = lrm_nav.nodes.q500m_base:main",
         ],
     },
 )

@@ -59,3 +59,15 @@ def test_a_gap_narrower_than_the_chair_stops_it_instead_of_squeezing_through():
     assert poses[:, 0].max() < 3.0
     assert np.hypot(*(poses[-1][:2] - poses[-20][:2])) < 0.05  # it has stopped
     assert any(d.state == BLOCKED or d.command == (0.0, 0.0) for d in decisions[-10:])
+
+
+def test_the_shipped_configs_hold_the_paper_values():
+    import yaml
+
+    from lrm_nav.io.paths import config_path
+
+    paper = yaml.safe_load(config_path("mppi_paper.yaml").read_text())["mppi_controller"]["ros__parameters"]
+    ours = yaml.safe_load(config_path("mppi_controller.yaml").read_text())["mppi_controller"]["ros__parameters"]
+    assert paper == {"samples": 1000, "horizon": 40, "dt": 0.1, "sigma_v": 0.2, "sigma_w": 0.1, "temperature": 0.4,
+                     "w_risk": 1.0, "w_terminal": 12.0, "w_heading": 0.5}
+    assert {k: ours[k] for k in paper} == paper

@@ -1,0 +1,235 @@
+"""``mppi_controller``: risk-aware MPPI over ``/lrm/risk/fused`` towards ``/goal_pose``, ``/cmd_vel`` out.
+
+A global route over the latched slope and static maps with the newest fused window pasted on top leads
+MPPI to goals beyond its window; MPPI never chooses a rollout that touches a lethal cell. The chair is
+told to stop (a zero command, and a status line) with no goal, at the goal, when every way is blocked,
+or when the fused map or the pose is older than its timeout.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import String
+
+from lrm_nav.core.mppi.controller import BLOCKED, REACHED, ControllerSettings, NavigationController
+from lrm_nav.core.mppi.optimizer import MPPISettings
+from lrm_nav.core.q500m import Footprint
+from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, quaternion_from_yaw
+from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
+from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
+
+_MPPI = ("samples", "horizon", "dt", "sigma_v", "sigma_w", "temperature", "w_risk", "w_terminal", "w_heading",
+         "v_max", "v_min", "w_max", "accel", "yaw_accel", "seed", "noise_bank")
+
+
+class MPPIControllerNode(Node):
+    def __init__(self):
+        super().__init__("mppi_controller")
+        defaults = MPPISettings()
+        for name in _MPPI:
+            self.declare_parameter(name, getattr(defaults, name))
+        self.declare_parameter("goal_tolerance", 0.3)
+        self.declare_parameter("rate", 10.0)
+        # [length, width] of the chair's outline (m), optionally its centre's offset ahead of base_link.
+        self.declare_parameter("footprint", [1.10, 0.62],
+                               ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY))
+        self.declare_parameter("footprint_padding", 0.05)
+        self.declare_parameter("lethal_cost", 100.0)
+        self.declare_parameter("map_timeout", 0.5)
+        self.declare_parameter("odom_timeout", 0.5)
+        self.declare_parameter("route_risk_weight", 10.0)
+        self.declare_parameter("route_method", "noisy_or")
+        self.declare_parameter("replan_period", 1.0)
+        self.declare_parameter("lookahead", 0.0)  # 0: the horizon's reach
+        self.declare_parameter("world_frame", "map")
+        self.declare_parameter("use_stamped_cmd_vel", False)
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+        try:
+            mppi = MPPISettings(**{n: type(getattr(defaults, n))(p(n)) for n in _MPPI})
+            mppi.validate()
+            outline = list(p("footprint"))
+            if len(outline) not in (2, 3) or min(outline[:2]) <= 0:
+                raise ValueError(f"footprint must be [length, width] or [length, width, x_offset], got {outline}")
+            footprint = Footprint(outline[0], outline[1], outline[2] if len(outline) == 3 else 0.0,
+                                  float(p("footprint_padding")))
+            settings = ControllerSettings(
+                mppi=mppi, footprint=footprint, goal_tolerance=float(p("goal_tolerance")),
+                lethal_cost=float(p("lethal_cost")), route_risk_weight=float(p("route_risk_weight")),
+                route_method=p("route_method"), replan_period=float(p("replan_period")),
+                lookahead=float(p("lookahead")) or None)
+            if not 0.0 < settings.lethal_cost <= 100.0:
+                raise ValueError(f"lethal_cost must be in (0, 100], got {settings.lethal_cost}")
+            for name in ("rate", "map_timeout", "odom_timeout", "goal_tolerance"):
+                if not float(p(name)) > 0.0:
+                    raise ValueError(f"{name} must be positive, got {p(name)}")
+        except (ValueError, TypeError) as err:
+            raise NodeStartupError(f"mppi_controller cannot start: {err}") from None
+        self.controller = NavigationController(settings)
+        self.world_frame = p("world_frame")
+        self.map_timeout = float(p("map_timeout"))
+        self.odom_timeout = float(p("odom_timeout"))
+        self.status = StatusReporter(self)
+        self.pose = self.velocity = None
+        self.odom_at = self.map_at = None
+        self.goal_id = 0
+        self.mission = None  # the status JSON of the current goal
+        self.stamped = bool(p("use_stamped_cmd_vel"))
+        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, "/cmd_vel", LIVE_QOS)
+        self.plan_pub = self.create_publisher(Path, "/lrm/mppi/plan", LIVE_QOS)
+        self.route_pub = self.create_publisher(Path, "/lrm/route", LIVE_QOS)
+        self.status_pub = self.create_publisher(String, "/lrm/mission/status", LIVE_QOS)
+        self.create_subscription(OccupancyGrid, "/lrm/risk/fused", self._on_fused, LIVE_QOS)
+        for name in ("slope", "static"):
+            self.create_subscription(OccupancyGrid, f"/lrm/risk/{name}",
+                                     lambda msg, name=name: self._on_precomputed(name, msg), LATCHED_QOS)
+        self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+        self.create_subscription(PoseStamped, "/goal_pose", self._on_goal, 10)
+        self.create_timer(1.0 / float(p("rate")), self._on_timer)
+        self.create_timer(1.0, self._heartbeat)
+        self._route_sent = None
+        self.get_logger().info(f"MPPI {mppi.samples} x {mppi.horizon} at {p('rate')} Hz, footprint "
+                               f"{footprint.length} x {footprint.width} m")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # Inputs -------------------------------------------------------------------------------------------
+    def _grid(self, msg, key):
+        if msg.header.frame_id != self.world_frame:
+            self.status.report(key, ERROR, f"dropped a grid in frame '{msg.header.frame_id}', expected "
+                                           f"world_frame '{self.world_frame}'")
+            return None
+        try:
+            return grid_from_msg(msg)
+        except GridMessageError as err:
+            self.status.report(key, ERROR, f"dropped a malformed grid: {err}")
+            return None
+
+    def _on_fused(self, msg) -> None:
+        grid = self._grid(msg, "fused map")
+        if grid is None:
+            return
+        risk, geometry = grid
+        try:
+            self.controller.set_fused(risk / 100.0, geometry)
+        except ValueError as err:
+            self.status.report("fused map", ERROR, f"dropped: {err}")
+            return
+        self.map_at = self._now()
+        self.status.report("fused map", OK, "fused map arriving")
+
+    def _on_precomputed(self, name, msg) -> None:
+        grid = self._grid(msg, f"{name} map")
+        if grid is not None:
+            self.controller.set_precomputed(name, *grid)
+            self.status.report(f"{name} map", OK, f"{name} map for the route: {grid[1].width}x{grid[1].height}")
+
+    def _on_odom(self, msg) -> None:
+        try:
+            self.pose = pose_from_odometry(msg, self.world_frame)
+        except PoseMessageError as err:
+            self.status.report("odom", ERROR, f"dropped a message: {err}")
+            return
+        self.velocity = (msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+        if not all(math.isfinite(v) for v in self.velocity):
+            self.velocity = (0.0, 0.0)
+        self.odom_at = self._now()
+
+    def _on_goal(self, msg) -> None:
+        self.goal_id += 1
+        goal = [msg.pose.position.x, msg.pose.position.y, 0.0]
+        try:
+            goal = list(planar_pose(msg.pose, msg.header.frame_id, self.world_frame))
+        except PoseMessageError as err:
+            self.controller.clear_goal()
+            self._set_status("aborted", f"goal rejected: {err}", goal)
+            return
+        self.controller.set_goal(*goal)
+        self._set_status("active", "new goal", goal)
+
+    # Output -------------------------------------------------------------------------------------------
+    def _set_status(self, state, reason, goal=None) -> None:
+        goal = goal if goal is not None else (self.mission or {}).get("goal")
+        mission = {"mission": f"goal-{self.goal_id}", "goal": [round(float(g), 3) for g in goal] if goal else None,
+                   "state": state, "reason": reason}
+        if mission != self.mission:
+            self.mission = mission
+            self.status_pub.publish(String(data=json.dumps(mission)))
+            level = ERROR if state == "aborted" else (WARN if reason.startswith(("paused", "blocked")) else OK)
+            self.status.report("mission", level, f"{state}: {reason}")
+
+    def _heartbeat(self) -> None:
+        if self.mission is not None:
+            self.status_pub.publish(String(data=json.dumps(self.mission)))
+        self.status.publish()
+
+    def _command(self, v: float, w: float) -> None:
+        twist = Twist()
+        twist.linear.x, twist.angular.z = float(v), float(w)
+        if self.stamped:
+            msg = TwistStamped()
+            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.frame_id = "base_link"
+            msg.twist = twist
+            self.cmd_pub.publish(msg)
+        else:
+            self.cmd_pub.publish(twist)
+
+    def _path(self, points, yaws=None) -> Path:
+        msg = Path()
+        msg.header.frame_id = self.world_frame
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for i, point in enumerate(points):
+            pose = PoseStamped()
+            pose.header = msg.header
+            pose.pose.position.x, pose.pose.position.y = float(point[0]), float(point[1])
+            if yaws is not None:
+                (pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z,
+                 pose.pose.orientation.w) = quaternion_from_yaw(float(yaws[i]))
+            else:
+                pose.pose.orientation.w = 1.0
+            msg.poses.append(pose)
+        return msg
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        if self.controller.goal is None:
+            self._command(0.0, 0.0)
+            return
+        if self.odom_at is None or now - self.odom_at > self.odom_timeout:
+            self._command(0.0, 0.0)
+            self._set_status("active", f"paused: no pose for over odom_timeout {self.odom_timeout} s")
+            return
+        if self.map_at is None or now - self.map_at > self.map_timeout:
+            self._command(0.0, 0.0)
+            self._set_status("active", f"paused: no fused map for over map_timeout {self.map_timeout} s")
+            return
+        decision = self.controller.step(self.pose, self.velocity, now)
+        self._command(*decision.command)
+        if decision.plan is not None:
+            self.plan_pub.publish(self._path(decision.plan[:, :2], decision.plan[:, 2]))
+        if decision.route is not None and decision.route is not self._route_sent:
+            self.route_pub.publish(self._path(decision.route))
+            self._route_sent = decision.route
+        if decision.state == REACHED:
+            self._set_status("reached", decision.reason)
+        elif decision.state == BLOCKED:
+            self._set_status("active", f"blocked: {decision.reason}")
+        else:
+            self._set_status("active", decision.reason)
+
+
+def main(args=None):
+    sys.exit(run_node(MPPIControllerNode, args))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,153 @@
+"""The simulated Q500M: a pymunk rigid body with the chair's outline and mass, driven like a wheelchair.
+
+Each step the wheels track the commanded (v, w) under the motor's force limit; the ground under the chair
+sets rolling resistance, friction (the most traction the wheels get) and slip, and the slope pulls it
+downhill, along its heading and sideways. pymunk then resolves contacts with the scenario's static
+obstacles, and every new contact is counted. Deterministic: no randomness, a fixed step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymunk
+
+from lrm_nav.core.q500m import Footprint
+from lrm_nav.sim.scenario import Scenario
+
+GRAVITY = 9.81
+CHAIR = 1
+OBSTACLE = 2
+
+
+class SimulatedChair:
+    """A pymunk chair in a scenario; ``step(v, w, dt)`` drives it, ``pose``/``velocity`` read it."""
+
+    def __init__(self, scenario: Scenario | None = None, initial_pose=(0.0, 0.0, 0.0), mass: float = 250.0,
+                 footprint: Footprint = Footprint(), motor_force: float = 600.0):
+        self.scenario = scenario or Scenario()
+        self.mass = mass
+        self.motor_force = motor_force  # N at the wheels: climbs about 14 degrees with 250 kg on good ground
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, 0.0)  # seen from above; gravity acts through the slope terms
+        self.space.collision_slop = 0.002  # m of overlap allowed (pymunk's default 0.1 suits pixels, not metres)
+        size = (footprint.length, footprint.width)
+        self.body = pymunk.Body(mass, pymunk.moment_for_box(mass, size))
+        self.body.position = (initial_pose[0], initial_pose[1])
+        self.body.angle = initial_pose[2]
+        # The outline is centred x_offset ahead of the drive axle (base_link).
+        half_l, half_w = footprint.length / 2.0, footprint.width / 2.0
+        ox = footprint.x_offset
+        box = [(ox - half_l, -half_w), (ox + half_l, -half_w), (ox + half_l, half_w), (ox - half_l, half_w)]
+        shape = pymunk.Poly(self.body, box)
+        shape.collision_type = CHAIR
+        shape.friction = 0.5
+        self.space.add(self.body, shape)
+        for kind, geometry in self.scenario.obstacles:
+            if kind == "polygon":
+                obstacle = pymunk.Poly(self.space.static_body, [tuple(p) for p in geometry])
+            else:
+                obstacle = pymunk.Circle(self.space.static_body, geometry[2], (geometry[0], geometry[1]))
+            obstacle.collision_type = OBSTACLE
+            obstacle.friction = 0.5
+            self.space.add(obstacle)
+        self.contacts = 0
+        self.in_contact = 0
+        self.space.on_collision(CHAIR, OBSTACLE, begin=self._on_begin, separate=self._on_separate)
+        self.v = 0.0  # forward ground speed, m/s
+        self.v_lat = 0.0  # sideways slide, m/s (left positive)
+        self.w = 0.0
+
+    def _on_begin(self, arbiter, space, data):
+        if self.in_contact == 0:
+            self.contacts += 1  # one contact event per touch, however many shapes or steps it lasts
+        self.in_contact += 1
+
+    def _on_separate(self, arbiter, space, data):
+        self.in_contact = max(0, self.in_contact - 1)
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        x, y = self.body.position
+        return float(x), float(y), float(self.body.angle)
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """(forward speed m/s, yaw rate rad/s) as the chair actually moves."""
+        return self.v, self.w
+
+    def step(self, v_cmd: float, w_cmd: float, dt: float) -> None:
+        """Advance ``dt`` s with the wheels commanded to (v_cmd, w_cmd) (already within the envelope)."""
+        x, y, yaw = self.pose
+        terrain = self.scenario.terrain_at(x, y)
+        _, gx, gy = self.scenario.ground(x, y)
+        c, s = math.cos(yaw), math.sin(yaw)
+        # Slope along the heading and to the left; cos of the slope angle scales the normal force.
+        grade_long = gx * c + gy * s
+        grade_lat = -gx * s + gy * c
+        cos_slope = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+        normal = self.mass * GRAVITY * cos_slope
+        pull_long = -self.mass * GRAVITY * grade_long * cos_slope  # sin(angle) = grade * cos(angle)
+        pull_lat = -self.mass * GRAVITY * grade_lat * cos_slope
+        resistance = -math.copysign(terrain.rolling_resistance * normal, self.v) if abs(self.v) > 1e-4 else 0.0
+
+        # Wheels: the force that would reach the (slip-reduced) target speed this step, within what the
+        # motors give and the ground can take.
+        target = v_cmd * (1.0 - terrain.slip)
+        needed = self.mass * (target - self.v) / dt - pull_long - resistance
+        limit = min(self.motor_force, terrain.friction * normal)
+        drive = max(-limit, min(limit, needed))
+        self.v += (drive + pull_long + resistance) * dt / self.mass
+        if abs(self.v) < 1e-4 and abs(target) < 1e-4:
+            self.v = 0.0
+
+        # Sideways the wheels hold until the slope's pull exceeds friction; then the chair slides.
+        grip = terrain.friction * normal
+        if abs(pull_lat) > grip:
+            self.v_lat += (pull_lat - math.copysign(grip, pull_lat)) * dt / self.mass
+        else:
+            self.v_lat *= 0.5  # friction stops a slide within a few steps
+        self.w = w_cmd * (1.0 - terrain.slip)
+
+        self.body.velocity = (self.v * c - self.v_lat * s, self.v * s + self.v_lat * c)
+        self.body.angular_velocity = self.w
+        self.space.step(dt)
+        # An obstacle stops the chair: read back what the contact left of the motion.
+        vx, vy = self.body.velocity
+        self.v = vx * c + vy * s
+        self.v_lat = -vx * s + vy * c
+        self.w = float(self.body.angular_velocity)
+
+
+def ground_quaternion(yaw: float, gx: float, gy: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a chair with heading ``yaw`` resting on ground of gradient (gx, gy): pitched and
+    rolled with the slope, so the cameras see the ground as they would on the real chair."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    up = _unit((-gx, -gy, 1.0))
+    forward = _unit((c, s, gx * c + gy * s))
+    left = _unit(_cross(up, forward))
+    forward = _cross(left, up)
+    m = [[forward[0], left[0], up[0]], [forward[1], left[1], up[1]], [forward[2], left[2], up[2]]]
+    trace = m[0][0] + m[1][1] + m[2][2]
+    if trace > 0:
+        k = 0.5 / math.sqrt(trace + 1.0)
+        return ((m[2][1] - m[1][2]) * k, (m[0][2] - m[2][0]) * k, (m[1][0] - m[0][1]) * k, 0.25 / k)
+    # Near-180-degree headings: the largest diagonal term carries the quaternion.
+    i = max(range(3), key=lambda j: m[j][j])
+    j, k_ = (i + 1) % 3, (i + 2) % 3
+    r = math.sqrt(1.0 + m[i][i] - m[j][j] - m[k_][k_])
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[i] = 0.5 * r
+    q[j] = (m[j][i] + m[i][j]) / (2 * r)
+    q[k_] = (m[k_][i] + m[i][k_]) / (2 * r)
+    q[3] = (m[k_][j] - m[j][k_]) / (2 * r)
+    return tuple(q)
+
+
+def _unit(v):
+    n = math.sqrt(sum(c * c for c in v))
+    return tuple(c / n for c in v)
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])

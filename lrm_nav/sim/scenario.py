@@ -1,0 +1,172 @@
+"""The world file the fake base drives in: static obstacles, terrain patches, and ground elevation.
+
+YAML, all in ``world_frame`` metres::
+
+    obstacles:                 # solid: the chair collides with them (contact events are counted)
+      - {polygon: [[x, y], ...]}
+      - {circle: [x, y, r]}
+    terrain_types:             # optional overrides of TERRAIN_TYPES below
+      mud: {rolling_resistance: 0.15, friction: 0.35, slip: 0.25}
+    terrain:                   # patches of a type; later patches lie on top of earlier ones
+      - {type: gravel, polygon: [[x, y], ...]}
+      - {type: mud, circle: [x, y, r]}
+    hills:                     # cosine bumps of ground: raised (height > 0) or sunken (< 0)
+      - {center: [x, y], radius: r, height: h}
+
+Anywhere else the ground is ``default_terrain`` (hard packed ground) and flat.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """How a surface treats the chair: rolling resistance coefficient C_rr, friction mu, wheel slip (0..1)."""
+
+    rolling_resistance: float
+    friction: float
+    slip: float
+
+
+# Typical values for a 250 kg powered wheelchair on these surfaces (Wong, Theory of Ground Vehicles).
+TERRAIN_TYPES = {
+    "hard": Terrain(0.015, 0.8, 0.0),
+    "gravel": Terrain(0.04, 0.6, 0.05),
+    "grass": Terrain(0.06, 0.5, 0.08),
+    "mud": Terrain(0.15, 0.35, 0.25),
+    "rock": Terrain(0.08, 0.55, 0.15),
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the text says why."""
+
+
+@dataclass
+class Patch:
+    terrain: Terrain
+    polygon: np.ndarray | None = None
+    circle: tuple | None = None
+
+    def contains(self, x, y) -> np.ndarray:
+        x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+        if self.circle is not None:
+            cx, cy, r = self.circle
+            return (x - cx) ** 2 + (y - cy) ** 2 <= r * r
+        return point_in_polygon(self.polygon, x, y)
+
+
+@dataclass
+class Hill:
+    center: tuple
+    radius: float
+    height: float
+
+    def height_and_gradient(self, x: float, y: float):
+        dx, dy = x - self.center[0], y - self.center[1]
+        d = math.hypot(dx, dy)
+        if d >= self.radius:
+            return 0.0, 0.0, 0.0
+        # h(d) = height * (1 + cos(pi d / R)) / 2: steepest at d = R / 2, slope = height * pi / (2 R).
+        h = self.height * 0.5 * (1.0 + math.cos(math.pi * d / self.radius))
+        dh = -self.height * 0.5 * math.pi / self.radius * math.sin(math.pi * d / self.radius)
+        return (h, dh * dx / d, dh * dy / d) if d > 1e-9 else (h, 0.0, 0.0)
+
+
+@dataclass
+class Scenario:
+    obstacles: list = field(default_factory=list)  # ("polygon", (n, 2) array) or ("circle", (x, y, r))
+    patches: list = field(default_factory=list)
+    hills: list = field(default_factory=list)
+    default_terrain: Terrain = TERRAIN_TYPES["hard"]
+
+    def terrain_at(self, x: float, y: float) -> Terrain:
+        for patch in reversed(self.patches):
+            if patch.contains(x, y):
+                return patch.terrain
+        return self.default_terrain
+
+    def ground(self, x: float, y: float):
+        """(height m, dh/dx, dh/dy) of the ground at (x, y): the hills summed."""
+        h = gx = gy = 0.0
+        for hill in self.hills:
+            a, b, c = hill.height_and_gradient(x, y)
+            h, gx, gy = h + a, gx + b, gy + c
+        return h, gx, gy
+
+
+def point_in_polygon(polygon: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Even-odd rule, vectorised over the points (few polygon edges, many points)."""
+    inside = np.zeros(np.shape(x), dtype=bool)
+    for (x1, y1), (x2, y2) in zip(polygon, np.roll(polygon, -1, axis=0)):
+        crosses = (y1 > y) != (y2 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+        inside ^= crosses & (x < x_at)
+    return inside
+
+
+def _shape(entry: dict, where: str):
+    if "polygon" in entry:
+        polygon = np.asarray(entry["polygon"], dtype=np.float64)
+        if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3:
+            raise ScenarioError(f"{where}: a polygon needs at least 3 [x, y] points")
+        return "polygon", polygon
+    if "circle" in entry:
+        circle = tuple(float(v) for v in entry["circle"])
+        if len(circle) != 3 or circle[2] <= 0:
+            raise ScenarioError(f"{where}: a circle is [x, y, r] with r > 0")
+        return "circle", circle
+    raise ScenarioError(f"{where}: give a polygon or a circle")
+
+
+def parse_scenario(data: dict) -> Scenario:
+    """A Scenario from the YAML mapping described above."""
+    if data is None:
+        return Scenario()
+    if not isinstance(data, dict):
+        raise ScenarioError("a scenario is a mapping with obstacles, terrain and hills")
+    types = dict(TERRAIN_TYPES)
+    for name, values in (data.get("terrain_types") or {}).items():
+        try:
+            types[name] = Terrain(float(values["rolling_resistance"]), float(values["friction"]),
+                                  float(values.get("slip", 0.0)))
+        except (KeyError, TypeError, ValueError):
+            raise ScenarioError(f"terrain type {name}: needs rolling_resistance, friction and slip") from None
+    obstacles = [_shape(o, f"obstacle {i}") for i, o in enumerate(data.get("obstacles") or [])]
+    patches = []
+    for i, entry in enumerate(data.get("terrain") or []):
+        name = entry.get("type")
+        if name not in types:
+            raise ScenarioError(f"terrain patch {i}: unknown type {name!r}; types are {', '.join(types)}")
+        kind, shape = _shape(entry, f"terrain patch {i}")
+        patches.append(Patch(types[name], polygon=shape if kind == "polygon" else None,
+                             circle=shape if kind == "circle" else None))
+    hills = []
+    for i, entry in enumerate(data.get("hills") or []):
+        try:
+            hills.append(Hill(tuple(float(v) for v in entry["center"]), float(entry["radius"]),
+                              float(entry["height"])))
+        except (KeyError, TypeError, ValueError):
+            raise ScenarioError(f"hill {i}: needs center [x, y], radius and height") from None
+    default = types.get(data.get("default_terrain", "hard"))
+    if default is None:
+        raise ScenarioError(f"default_terrain {data.get('default_terrain')!r} is not a terrain type")
+    return Scenario(obstacles, patches, hills, default)
+
+
+def load_scenario(path) -> Scenario:
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        return parse_scenario(yaml.safe_load(path.read_text()))
+    except yaml.YAMLError as err:
+        raise ScenarioError(f"scenario {path} is not valid YAML: {err}") from None

@@ -1,0 +1,37 @@
+"""The Q500M envelope, footprint circles and the LUCI joystick conversion."""
+
+import numpy as np
+import pytest
+
+from lrm_nav.core.q500m import Envelope, Footprint, cmd_vel_to_joystick
+
+
+def test_clamp_and_rate_limit():
+    e = Envelope(max_speed=0.8, max_reverse_speed=0.3, max_yaw_rate=0.8, max_accel=0.5, max_yaw_accel=1.0,
+                 max_decel=1.0)
+    assert e.clamp(2.0, -3.0) == (0.8, -0.8)
+    assert e.clamp(-1.0, 0.1) == (-0.3, 0.1)
+    assert e.step_towards((0.0, 0.0), (0.8, 0.8), 0.1) == pytest.approx((0.05, 0.1))
+    assert e.step_towards((0.6, 0.0), (0.0, 0.0), 0.1) == pytest.approx((0.5, 0.0))  # braking: max_decel
+    with pytest.raises(ValueError):
+        Envelope(max_speed=-1.0).validate()
+
+
+def test_footprint_circles_cover_the_padded_outline():
+    fp = Footprint(length=1.10, width=0.62, padding=0.05)
+    offsets, radius = fp.circles()
+    assert len(offsets) == 3 and radius == pytest.approx(0.41, abs=0.005)
+    # Every point of the padded rectangle lies inside some circle.
+    u, v = np.meshgrid(np.linspace(-0.6, 0.6, 61), np.linspace(-0.36, 0.36, 37))
+    covered = np.zeros(u.shape, bool)
+    for o in offsets:
+        covered |= (u - o) ** 2 + v ** 2 <= radius ** 2 + 1e-12
+    assert covered.all()
+
+
+def test_joystick_conversion():
+    e = Envelope(max_speed=0.8, max_reverse_speed=0.4, max_yaw_rate=0.8)
+    assert cmd_vel_to_joystick(0.8, 0.0, e) == (100, 0)
+    assert cmd_vel_to_joystick(0.4, 0.4, e) == (50, -50)  # turning left is the stick pushed left
+    assert cmd_vel_to_joystick(-0.2, -0.8, e) == (-50, 100)
+    assert cmd_vel_to_joystick(5.0, 9.0, e) == (100, -100)  # clamped to the envelope first
