@@ -13,20 +13,12 @@ import time
 
 import numpy as np
 
+from lrm_nav.benchmark import median_ms
 from lrm_nav.core.fused_map import FusionSettings, RiskFuser
 from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry
 
 LETHAL = [False, False, True, True]  # slope, terrain, static, dynamic
-
-
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def loop_noisy_or(stack: np.ndarray) -> np.ndarray:
@@ -50,8 +42,8 @@ def bench_core(size: int, repeats: int, target_ms: float) -> None:
     rng = np.random.default_rng(size)
     stack = rng.integers(0, 101, size=(4, size, size)).astype(np.float32)
     stack[rng.random(stack.shape) < 0.05] = np.nan
-    ours = median_time(lambda: fuse(stack, "noisy_or", lethal_layers=LETHAL), repeats)
-    reference = median_time(lambda: loop_noisy_or(stack), 1 if size > 100 else 5)
+    ours = median_ms(lambda: fuse(stack, "noisy_or", lethal_layers=LETHAL), repeats) / 1e3
+    reference = median_ms(lambda: loop_noisy_or(stack), 1 if size > 100 else 5, warmup=size <= 100) / 1e3
     np.testing.assert_allclose(fuse(stack, "noisy_or", lethal_layers=LETHAL), loop_noisy_or(stack), atol=1e-5)
     print(f"fuse 4 layers {size}x{size:<5}  median {ours * 1e3:8.3f} ms   target < {target_ms:g} ms "
           f"({'met' if ours * 1e3 < target_ms else 'MISSED'})   per-cell loop {reference * 1e3:9.1f} ms   "
@@ -68,7 +60,7 @@ def bench_window(repeats: int) -> None:
     fuser.update("static", np.zeros(fine.shape, np.float32), fine, 0.0)
     fuser.update("terrain", np.zeros(window.shape, np.float32), window, 0.0)
     fuser.update("dynamic", np.zeros(window.shape, np.float32), window, 0.0)
-    t = median_time(lambda: fuser.fuse_at(0.05, 0.05), repeats)
+    t = median_ms(lambda: fuser.fuse_at(0.05, 0.05), repeats) / 1e3
     print(f"fused window cycle (resample 0.3 m + 0.1 m maps, two windows, fuse)  median {t * 1e3:.3f} ms")
 
 

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import tempfile
-import time
 
 import numpy as np
 
+from lrm_nav.benchmark import median_ms
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.layers.dynamic import DynamicMapper
 from lrm_nav.core.layers.terrain import CostTable, TerrainMapper
@@ -27,16 +26,6 @@ ARCHITECTURES = {  # SegFormer's published encoder sizes (mit-b0, mit-b2)
     "B0": dict(hidden_sizes=[32, 64, 160, 256], depths=[2, 2, 2, 2], decoder_hidden_size=256),
     "B2": dict(hidden_sizes=[64, 128, 320, 512], depths=[3, 4, 6, 3], decoder_hidden_size=768),
 }
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up: caches, allocator, lazy imports
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1e3
 
 
 def scene_frame():

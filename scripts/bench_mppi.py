@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from lrm_nav.benchmark import median_ms  # noqa: E402
 from lrm_nav.core.grid import GridGeometry  # noqa: E402
 from lrm_nav.core.mppi.critics import BLOCKED, FootprintCostMap  # noqa: E402
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings  # noqa: E402
@@ -35,16 +34,6 @@ def problem() -> FootprintCostMap:
     mu[(np.abs(x - 2.6) < 0.3) & (np.abs(y - 0.2) < 0.3)] = 1.0  # a post
     mu[(x > 3.2) & (x < 3.8)] = 0.5  # a band of 5-8 degree slope
     return FootprintCostMap(mu, window, Footprint())
-
-
-def time_cycles(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1e3
 
 
 def ours(costmap, samples, horizon, noise_bank):
@@ -97,9 +86,9 @@ def main(argv=None) -> int:
     costmap = problem()
     print(f"one MPPI cycle with the footprint, one core; median of {args.repeats}")
     for samples, horizon, target in CASES:
-        t_bank = time_cycles(ours(costmap, samples, horizon, 16384), args.repeats)
-        t_fresh = time_cycles(ours(costmap, samples, horizon, 0), args.repeats)
-        t_ref = time_cycles(reference(costmap, samples, horizon), max(5, args.repeats // 5))
+        t_bank = median_ms(ours(costmap, samples, horizon, 16384), args.repeats)
+        t_fresh = median_ms(ours(costmap, samples, horizon, 0), args.repeats)
+        t_ref = median_ms(reference(costmap, samples, horizon), max(5, args.repeats // 5))
         print(f"K={samples:4d} H={horizon:2d}: ours {t_bank:6.2f} ms (noise bank), {t_fresh:6.2f} ms (fresh noise)"
               f"   target <= {target:g} ms ({'met' if t_bank <= target else 'MISSED'})   pytorch_mppi {t_ref:7.2f} ms"
               f"   ratio x{t_ref / t_bank:.1f} (target >= 3: {'met' if t_ref / t_bank >= 3 else 'MISSED'})")

@@ -187,3 +187,12 @@ def placed_frames(inputs: CameraInputs, odom: OdomTracker, status, now: float, o
         else:
             placed.append((frame, pose))
     return placed
+
+
+def publish_window(node, pub, mapper, odom: OdomTracker, world_frame: str, now: float) -> None:
+    """Publish ``mapper``'s window around the chair's newest pose (terrain and dynamic layers)."""
+    from lrm_nav.io.grid_msg import msg_from_grid
+
+    chair = odom.history.latest()[1].translation
+    risk, geometry = mapper.window(chair[0], chair[1], now)
+    pub.publish(msg_from_grid(risk, geometry, world_frame, node.get_clock().now().to_msg()))

@@ -13,8 +13,8 @@ from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 
 from lrm_nav.core.layers.dynamic import DynamicMapper
-from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames
-from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, msg_from_grid
+from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames, publish_window
+from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
 
 
@@ -77,9 +77,7 @@ class DynamicLayerNode(Node):
             return
         for frame, pose in placed:
             self.mapper.add_frame(self.cameras[frame.camera], frame.depth_m, frame.intrinsics, pose, now)
-        chair = self.odom.history.latest()[1].translation
-        risk, geometry = self.mapper.window(chair[0], chair[1], now)
-        self.pub.publish(msg_from_grid(risk, geometry, self.world_frame, self.get_clock().now().to_msg()))
+        publish_window(self, self.pub, self.mapper, self.odom, self.world_frame, now)
         self.status.report("dynamic", OK, "publishing")
 
 

@@ -17,8 +17,7 @@ from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 
 from lrm_nav.core.layers.terrain import CostTable, CostTableError, TerrainMapper
-from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames
-from lrm_nav.io.grid_msg import msg_from_grid
+from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames, publish_window
 from lrm_nav.io.paths import config_path
 from lrm_nav.io.ros import LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
 
@@ -111,9 +110,7 @@ class TerrainLayerNode(Node):
             label_images = [frame.image for frame, _ in placed]
         for (frame, pose), labels in zip(placed, label_images):
             self.mapper.add_frame(self.cameras[frame.camera], labels, frame.depth_m, frame.intrinsics, pose, now)
-        chair = self.odom.history.latest()[1].translation
-        risk, geometry = self.mapper.window(chair[0], chair[1], now)
-        self.pub.publish(msg_from_grid(risk, geometry, self.world_frame, self.get_clock().now().to_msg()))
+        publish_window(self, self.pub, self.mapper, self.odom, self.world_frame, now)
         self.status.report("terrain", OK, "publishing")
 
 
