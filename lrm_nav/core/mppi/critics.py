@@ -88,6 +88,10 @@ class FootprintCostMap:
         u0 = (x - np.float32(self._x0)) * inv
         v0 = (y - np.float32(self._y0)) * inv
         c, s = np.cos(yaw), np.sin(yaw)
+        reach = float(np.max(np.abs(self.offsets))) * inv
+        # Usually every circle of every pose lies on the map: then no clipping is needed (an exact shortcut).
+        inside = (u0.min() - reach >= 0 and u0.max() + reach < self._max_u
+                  and v0.min() - reach >= 0 and v0.max() + reach < self._max_v)
         u, v = np.empty_like(u0), np.empty_like(v0)
         worst = None
         for offset in self.offsets:
@@ -96,7 +100,13 @@ class FootprintCostMap:
             u += u0
             np.multiply(s, k, out=v)
             v += v0
-            value = np.take(self.table, self._index(u, v))
+            if inside:
+                index = v.astype(np.int32)
+                index *= np.int32(self._stride)
+                index += u.astype(np.int32)
+            else:
+                index = self._index(u, v)
+            value = np.take(self.table, index)
             worst = value if worst is None else np.maximum(worst, value, out=worst)
         return worst
 

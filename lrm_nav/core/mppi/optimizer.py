@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lrm_nav.core.mppi.critics import (CriticData, FootprintCostMap, HeadingCritic, RiskCritic,
+from lrm_nav.core.mppi.critics import (BLOCKED, CriticData, FootprintCostMap, HeadingCritic, RiskCritic,
                                        TerminalDistanceCritic)
 from lrm_nav.core.mppi.models import rate_limit, rollout
 
@@ -60,7 +60,7 @@ class MPPIResult:
     command: tuple  # (v, w) to send now
     blocked: bool  # every rollout collided: the chair must stop
     plan: np.ndarray  # (h, 3) poses of the sequence that will be followed
-    cost: float  # its cost (inf when blocked)
+    cost: float  # the lowest rollout cost (inf when blocked)
     free_fraction: float
     extras: dict = field(default_factory=dict)
 
@@ -138,15 +138,13 @@ class MPPIOptimizer:
         weights /= weights.sum()
         # A convex combination of feasible sequences is feasible: the limits are convex.
         nv, nw = v @ weights, w @ weights
-        check, check_collision, check_data = self.score(nv[:, None], nw[:, None], state, costmap, target)
-        if check_collision[0]:
-            # The mean of free rollouts that pass an obstacle on both sides can hit it: follow the best one.
+        # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
+        x, y, yaw = rollout(state, nv[:, None], nw[:, None], s.dt)
+        if costmap.footprint_values(x, y, yaw).max() >= BLOCKED:
             nv, nw = v[:, best], w[:, best]
-            cost = float(costs[best])
-            plan = np.stack([data.x[:, best], data.y[:, best], data.yaw[:, best]], axis=1)
-        else:
-            cost = float(check[0])
-            plan = np.stack([check_data.x[:, 0], check_data.y[:, 0], check_data.yaw[:, 0]], axis=1)
+            x, y, yaw = data.x[:, best : best + 1], data.y[:, best : best + 1], data.yaw[:, best : best + 1]
+        plan = np.stack([x[:, 0], y[:, 0], yaw[:, 0]], axis=1)
+        cost = float(costs[best])
         command = (float(nv[0]), float(nw[0]))
         # Warm start: the rest of the sequence, its last step repeated.
         self.nominal[:-1, 0], self.nominal[:-1, 1] = nv[1:], nw[1:]
