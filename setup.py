@@ -30,6 +30,8 @@ setup(
             "dynamic_layer = lrm_nav.nodes.dynamic_layer:main",
             "mppi_controller = lrm_nav.nodes.mppi_controller:main",
             "q500m_base = lrm_nav.nodes.q500m_base:main",
+            "field_sim = lrm_nav.nodes.field_sim:main",
+            "lrm_nav_bringup = lrm_nav.bringup:main",
         ],
     },
 )

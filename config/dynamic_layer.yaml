@@ -17,3 +17,4 @@ dynamic_layer:
     max_range: 8.0
     rate: 15.0
     min_points: 3           # returns a cell needs to be a hazard (one noisy pixel is not a person)
+    max_ground_angle: 35.0  # degrees: surfaces rising less steeply are ground (slope patches), not hazards

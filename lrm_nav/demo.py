@@ -1,84 +1,95 @@
-"""The demo, as far as the stack exists: four synthetic hazard layers fused by all four methods.
+"""The main job: the paper's three missions in the simulated field hospital, through the real node graph.
 
-Each layer lives on its own grid, as on the chair (a 0.5 m DEM-derived slope
-map, a 0.1 m prior obstacle map, live 0.3 m windows for terrain and people),
-and is resampled onto the fused window around the chair by the same core code
-that ``risk_fusion`` runs. Writes ``<out>/fusion_demo.png`` and prints a summary.
+Generates the trial's world (a DEM, the static map, the fake base's scenario), writes a bringup file for
+field_sim, the four layers, risk_fusion and mppi_controller, runs intake, intra-facility transfer and
+egress one after another over DDS, and writes under ``<out>/demo/``: a PNG per mission (the four layers,
+the fused map and the driven path) and the summary table (``summary.md``, ``summary.json``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
-import numpy as np
+import yaml
 
-from lrm_nav.core.fused_map import LAYER_NAMES, FusionSettings, RiskFuser
-from lrm_nav.core.fusion import FUSION_METHODS, to_risk_percent
-from lrm_nav.core.grid import GridGeometry, resample
-from lrm_nav.viz import panel, risk_tile, write_png
-
-CHAIR = (0.0, 0.0)
+from lrm_nav.core.grid import GridGeometry
+from lrm_nav.sim.hospital import generate_world
 
 
-def synthetic_layers(fuser: RiskFuser) -> dict:
-    """name -> (risk 0..100 with NaN unknown, geometry) for a small scene around the chair."""
-    slope_g = GridGeometry.covering(-15.0, -15.0, 15.0, 15.0, 0.5)
-    x, y = slope_g.cell_centers()
-    slope = np.zeros(slope_g.shape)
-    slope[(x > 1.0) & (x < 3.5)] = 50.0  # a 5-8 degree ramp across the walkway
-    slope[(x - -3.0) ** 2 + (y - 3.0) ** 2 < 1.5**2] = 80.0  # a steep mound
-    slope[(x - -3.0) ** 2 + (y - 3.0) ** 2 < 0.6**2] = 100.0  # its crest, beyond the stability envelope
-
-    static_g = GridGeometry.covering(-15.0, -15.0, 15.0, 15.0, 0.1)
-    x, y = static_g.cell_centers()
-    static = np.zeros(static_g.shape)
-    static[(y > 3.8) & (y < 4.0) & (x > 0.5)] = 100.0  # a tent wall
-    static[(np.abs(x - 2.0) < 0.15) & (np.abs(y + 2.5) < 0.15)] = 100.0  # a guy-line stake
-    static[x < -4.5] = np.nan  # never mapped
-
-    window = fuser.window(*CHAIR)
-    x, y = window.cell_centers()
-    terrain = np.full(window.shape, 5.0)  # gravel walkway
-    terrain[y < -1.0] = 25.0  # grass
-    terrain[(x > 2.0) & (x < 4.5) & (y > -3.0) & (y < 2.0)] = 55.0  # mud, on the ramp
-    terrain[x > 4.5] = np.nan  # out of the cameras' view
-
-    dynamic = np.zeros(window.shape)
-    dynamic[(x - -1.5) ** 2 + (y - -2.0) ** 2 < 0.35**2] = 100.0  # a person in PPE
-    return {"slope": (slope, slope_g), "terrain": (terrain, window), "static": (static, static_g),
-            "dynamic": (dynamic, window)}
+def bringup_spec(world, files: dict, method: str, missions=("intake", "transfer", "egress"),
+                 camera_size=(64, 48)) -> dict:
+    xmin, ymin, xmax, ymax = world.extent
+    extent = [xmin, ymin, xmax, ymax]
+    places = {name: list(world.place(name)) for name in
+              ("triage", "discharge", "staging", *[t.name for t in world.tents], *[f"{t.name}_door" for t in world.tents])}
+    return {
+        "world_frame": "map",
+        "nodes": [
+            {"executable": "field_sim", "params_file": "field_sim.yaml",
+             "params": {"seed": world.seed, "rho": world.rho, "camera_width": camera_size[0],
+                        "camera_height": camera_size[1]}},
+            {"executable": "slope_layer", "params_file": "slope_layer.yaml",
+             "params": {"dem_file": files["dem"], "dem_origin": files["dem_origin"], "extent": extent}},
+            {"executable": "static_layer", "params_file": "static_layer.yaml",
+             "params": {"map_file": files["ply"], "extent": extent, "keepout": json.dumps(world.keepouts)}},
+            {"executable": "terrain_layer", "params_file": "terrain_layer.yaml", "params": {"label_source": "topic"}},
+            {"executable": "dynamic_layer", "params_file": "dynamic_layer.yaml"},
+            {"executable": "risk_fusion", "params_file": "risk_fusion.yaml", "params": {"method": method}},
+            {"executable": "mppi_controller", "params_file": "mppi_controller.yaml",
+             "params": {"route_method": method}},
+        ],
+        "missions_file": "missions.yaml",
+        "missions": list(missions),
+        "places": places,
+    }
 
 
 def main(argv=None) -> int:
+    from lrm_nav.bringup import run
+    from lrm_nav.sim.recorder import MissionRecorder
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="out", help="output folder (default: out)")
+    parser.add_argument("--out", default="out", help="output folder (default: out); results go in <out>/demo")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--rho", type=float, default=1.0)
+    parser.add_argument("--method", default="noisy_or")
+    parser.add_argument("--missions", nargs="+", default=["intake", "transfer", "egress"])
+    parser.add_argument("--quiet", action="store_true", help="do not stream the nodes' logs")
     args = parser.parse_args(argv)
+    out = Path(args.out) / "demo"
+    out.mkdir(parents=True, exist_ok=True)
+    world = generate_world(args.seed, args.rho)
+    files = world.write(out / "world")
+    spec = bringup_spec(world, files, args.method, args.missions)
+    spec_path = out / "bringup.yaml"
+    spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    print(f"demo: field hospital seed {args.seed}, rho {args.rho}, {args.method}; missions {args.missions}", flush=True)
+    site = GridGeometry.covering(*world.extent, 0.3)
+    recorders = []
 
-    fuser = RiskFuser(FusionSettings())
-    layers = synthetic_layers(fuser)
-    for name, (risk, geometry) in layers.items():
-        fuser.update(name, risk.astype(np.float32), geometry, now=0.0)
-    window = fuser.window(*CHAIR)
-    tiles = [risk_tile(resample(fuser.layers[n].risk, fuser.layers[n].geometry, window), f"input: {n}")
-             for n in LAYER_NAMES]
+    def recorder(node):
+        recorders.append(MissionRecorder(node, site))
+        return recorders[-1]
 
-    # The cell where mud (55) meets the ramp (50): the compounding risk the paper is about.
-    col, row = window.world_to_cell(3.0, 0.0)
-    print(f"fused window: {window.width}x{window.height} cells of {window.resolution} m around {CHAIR}")
-    print(f"{'method':<10} {'time (ms)':>9} {'mud+ramp cell':>14} {'cells >= 30':>12} {'lethal cells':>13}")
-    for method in FUSION_METHODS:
-        fuser.settings.method = method
-        start = time.perf_counter()
-        mu, _ = fuser.fuse_at(*CHAIR)
-        elapsed = (time.perf_counter() - start) * 1e3
-        percent = to_risk_percent(mu)
-        tiles.append(risk_tile(percent.astype(np.float32), f"fused: {method}"))
-        print(f"{method:<10} {elapsed:>9.2f} {int(percent[row, col]):>14d} "
-              f"{int((percent >= 30).sum()):>12d} {int((percent >= 100).sum()):>13d}")
-    path = write_png(f"{args.out}/fusion_demo.png", panel(tiles, columns=4))
-    print(f"wrote {path} (top: the four input layers on the window; bottom: the four fusion methods)")
-    return 0
+    start = time.monotonic()
+    code, results = run(spec_path, log_dir=out / "logs", quiet=args.quiet, recorder_factory=recorder)
+    rows = recorders[0].rows if recorders else []
+    images = recorders[0].write(out) if recorders else []
+    header = "| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions |"
+    lines = [header, "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
+                     f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} |")
+    table = "\n".join(lines)
+    (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}\n\n{table}\n")
+    (out / "summary.json").write_text(json.dumps(rows, indent=2))
+    print(table)
+    print(f"demo: {len(results)} mission(s) in {time.monotonic() - start:.0f} s; wrote {', '.join(images)} and "
+          f"{out / 'summary.md'}", flush=True)
+    return code
 
 
 if __name__ == "__main__":

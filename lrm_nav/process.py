@@ -13,6 +13,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -33,30 +34,43 @@ class NodeProcess:
     """One node process: ``name`` [--ros-args --params-file FILE -p k:=v ...], log captured to ``log_path``."""
 
     def __init__(self, name: str, params_file=None, params: dict | None = None, env: dict | None = None,
-                 log_path=None, ros_args: list | None = None):
+                 log_path=None, ros_args: list | None = None, stream_prefix: str | None = None, node_name=None):
         self.name = name
+        self.stream_prefix = stream_prefix  # print the node's output live, each line behind this prefix
         args = [executable(name), "--ros-args"]
         if params_file is not None:
             args += ["--params-file", str(params_file)]
         for key, value in (params or {}).items():
             args += ["-p", f"{key}:={_param_text(value)}"]
+        if node_name:
+            args += ["-r", f"__node:={node_name}"]
         args += list(ros_args or [])
         self.args = args
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         self.log_path = Path(log_path) if log_path else None
         self.proc: subprocess.Popen | None = None
         self._log_file = None
+        self._interrupted = False
 
     def start(self) -> NodeProcess:
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             self._log_file = open(self.log_path, "wb")
-            out = self._log_file
-        else:
-            out = None
+        out = subprocess.PIPE if self.stream_prefix is not None else self._log_file
         self.proc = subprocess.Popen(self.args, env=self.env, stdout=out, stderr=subprocess.STDOUT,
                                      start_new_session=True)
+        if self.stream_prefix is not None:
+            self._reader = threading.Thread(target=self._stream, daemon=True)
+            self._reader.start()
         return self
+
+    def _stream(self):
+        for line in iter(self.proc.stdout.readline, b""):
+            if self._log_file is not None:
+                self._log_file.write(line)
+                self._log_file.flush()
+            sys.stdout.write(f"{self.stream_prefix}{line.decode(errors='replace')}")
+            sys.stdout.flush()
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -70,17 +84,25 @@ class NodeProcess:
             return ""
         return self.log_path.read_text(errors="replace")
 
+    def interrupt(self) -> None:
+        """Ask the node to shut down (SIGINT, once: a second one would interrupt its clean-up)."""
+        if self.proc is not None and self.proc.poll() is None and not self._interrupted:
+            self.proc.send_signal(signal.SIGINT)
+            self._interrupted = True
+
     def stop(self, timeout: float = 5.0):
         """SIGINT (a clean rclpy shutdown), then SIGKILL after ``timeout``; returns the exit code."""
         if self.proc is None:
             return None
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
+            self.interrupt()
             try:
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:
                 os.killpg(self.proc.pid, signal.SIGKILL)
                 self.proc.wait()
+        if self.stream_prefix is not None:
+            self._reader.join(timeout=2.0)
         if self._log_file is not None:
             self._log_file.close()
             self._log_file = None

@@ -121,6 +121,31 @@ class DepthCamera:
                           cam_in_world.translation.copy())
 
 
+    def steep_surface(self, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
+                      max_ground_angle: float) -> np.ndarray:
+        """Per pixel: does the surface through its two vertical neighbours rise steeper than
+        ``max_ground_angle`` (rad)? A wall or a person does; level ground and a slope patch do not. False
+        where a neighbour has no depth (no evidence). Ground is told from obstacles by the surface's
+        tilt, as RTAB-Map's normal segmentation does, here from the image column alone, which is cheap.
+        """
+        rx, ry = self.optical_rays(intrinsics)
+        with np.errstate(invalid="ignore"):
+            d = np.where(depth_m > 0, depth_m, np.nan).astype(np.float32)
+        pose = base_in_world @ Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)
+        r = pose.rotation.astype(np.float32)
+
+        def world(i):
+            return d * (r[i, 0] * rx + r[i, 1] * ry + r[i, 2])  # relative to the camera: enough for differences
+
+        x, y, z = world(0), world(1), world(2)
+        rise = np.abs(z[2:] - z[:-2])
+        run = np.hypot(x[2:] - x[:-2], y[2:] - y[:-2])
+        steep = np.zeros(d.shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            steep[1:-1] = rise > np.float32(np.tan(max_ground_angle)) * run
+        return steep
+
+
 @dataclass
 class Projection:
     """Back-projected pixels: which were valid, their world x, y and their height above the chair's ground."""

@@ -90,3 +90,38 @@ def cmd_vel_to_joystick(v: float, w: float, envelope: Envelope) -> tuple[int, in
     turn = -w / envelope.max_yaw_rate
     return (int(round(JOYSTICK_FULL_SCALE * max(-1.0, min(1.0, forward)))),
             int(round(JOYSTICK_FULL_SCALE * max(-1.0, min(1.0, turn)))))
+
+
+class CommandGate:
+    """Between ``/cmd_vel`` and the wheels: the envelope, the acceleration limits and the watchdog.
+
+    ``accept`` takes a command (rejecting NaN or infinite ones), ``wheels`` gives each cycle's wheel
+    command: the newest accepted one, clamped and rate-limited, or braking to a stop once no command has
+    come for ``timeout`` seconds.
+    """
+
+    def __init__(self, envelope: Envelope, timeout: float):
+        self.envelope = envelope
+        self.timeout = timeout
+        self.wanted = (0.0, 0.0)
+        self.current = (0.0, 0.0)
+        self.last = None
+
+    def accept(self, v: float, w: float, now: float) -> str | None:
+        """Take a command at time ``now``; returns why it was refused or clamped, else None."""
+        # Fixed texts: a stream of bad commands is one log line, not one per message.
+        if not (math.isfinite(v) and math.isfinite(w)):
+            return "ignored a command with NaN or infinite values"
+        self.wanted = self.envelope.clamp(v, w)
+        self.last = now
+        if self.wanted != (v, w):
+            return "commands beyond the envelope are clamped to it"
+        return None
+
+    def timed_out(self, now: float) -> bool:
+        return self.last is None or now - self.last > self.timeout
+
+    def wheels(self, now: float, dt: float) -> tuple[float, float]:
+        target = (0.0, 0.0) if self.timed_out(now) else self.wanted
+        self.current = self.envelope.step_towards(self.current, target, dt)
+        return self.current

@@ -115,10 +115,13 @@ def run_node(node_factory, args=None) -> int:
         logger.fatal(str(err) if isinstance(err, NodeStartupError) else f"invalid parameter: {err}")
         code = 1
     finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        try:
+            if node is not None:
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
+        except KeyboardInterrupt:  # a second Ctrl-C during clean-up: the process is ending anyway
+            pass
     return code
 
 

@@ -30,6 +30,8 @@ class DynamicLayerNode(Node):
         self.declare_parameter("rate", 15.0)
         # Beyond INTERFACES.md: returns a cell needs to count as a hazard (depth noise is not a person).
         self.declare_parameter("min_points", 3)
+        # Beyond INTERFACES.md: a surface rising less steeply than this is ground (a slope), not a hazard.
+        self.declare_parameter("max_ground_angle", 35.0)
         self.declare_parameter("odom_timeout", 0.5)
         self.declare_parameter("resolution", 0.30)
         self.declare_parameter("window_size", 10.0)
@@ -49,7 +51,8 @@ class DynamicLayerNode(Node):
             raise NodeStartupError(f"dynamic_layer cannot start: {err}") from None
         self.mapper = DynamicMapper(float(p("window_size")), float(p("resolution")), float(p("z_min")),
                                     float(p("z_max")), float(p("static_margin")), float(p("decay")),
-                                    float(p("min_range")), float(p("max_range")), int(p("min_points")))
+                                    float(p("min_range")), float(p("max_range")), int(p("min_points")),
+                                    max_ground_angle_deg=float(p("max_ground_angle")))
         self.inputs = CameraInputs(self, self.status, self.cameras, None)
         self.odom = OdomTracker(self, self.status, self.world_frame)
         self.create_subscription(OccupancyGrid, "/lrm/risk/static", self._on_static, LATCHED_QOS)

@@ -15,7 +15,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 
-from lrm_nav.core.q500m import Envelope
+from lrm_nav.core.q500m import CommandGate, Envelope
 from lrm_nav.io.base_backends import BackendError, FakeBackend, LuciBackend
 from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 
@@ -62,9 +62,7 @@ class Q500MBaseNode(Node):
         self.base_frame = p("base_frame")
         self.cmd_timeout = float(p("cmd_timeout"))
         self.dt = 1.0 / float(p("odom_rate"))
-        self.wanted = (0.0, 0.0)  # the newest valid command, clamped
-        self.wheels = (0.0, 0.0)  # what the wheels are told this cycle, after the rate limits
-        self.last_cmd = None
+        self.gate = CommandGate(self.envelope, self.cmd_timeout)
         if p("use_stamped_cmd_vel"):
             self.create_subscription(TwistStamped, "/cmd_vel", lambda m: self._on_cmd(m.twist), LIVE_QOS)
         else:
@@ -79,30 +77,20 @@ class Q500MBaseNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cmd(self, twist) -> None:
-        v, w = twist.linear.x, twist.angular.z
-        if not (math.isfinite(v) and math.isfinite(w)):
-            self.status.report("cmd_vel", ERROR, f"ignored a command with NaN or infinite values ({v}, {w})")
-            return
-        clamped = self.envelope.clamp(v, w)
-        if clamped != (v, w):
-            self.status.report("cmd_vel", WARN, f"commands beyond the envelope are clamped (last {v:.2f} m/s, "
-                                                f"{w:.2f} rad/s)")
-        else:
+        problem = self.gate.accept(twist.linear.x, twist.angular.z, self._now())
+        if problem is None:
             self.status.report("cmd_vel", OK, "commands within the envelope")
-        self.wanted = clamped
-        self.last_cmd = self._now()
+        else:
+            self.status.report("cmd_vel", ERROR if problem.startswith("ignored") else WARN, problem)
 
     def _on_timer(self) -> None:
         now = self._now()
-        if self.last_cmd is None or now - self.last_cmd > self.cmd_timeout:
-            target = (0.0, 0.0)
-            if self.last_cmd is not None:
+        if self.gate.timed_out(now):
+            if self.gate.last is not None:
                 self.status.report("watchdog", WARN, f"no command for over cmd_timeout {self.cmd_timeout} s: stopping")
         else:
-            target = self.wanted
             self.status.report("watchdog", OK, "commands arriving")
-        self.wheels = self.envelope.step_towards(self.wheels, target, self.dt)
-        self.backend.drive(*self.wheels, self.dt)
+        self.backend.drive(*self.gate.wheels(now, self.dt), self.dt)
         state = self.backend.state()
         if self.odom_pub is None or state is None:
             return

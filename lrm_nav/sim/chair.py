@@ -51,12 +51,26 @@ class SimulatedChair:
             obstacle.collision_type = OBSTACLE
             obstacle.friction = 0.5
             self.space.add(obstacle)
+        self.people: list = []  # kinematic bodies moved by the world
         self.contacts = 0
         self.in_contact = 0
         self.space.on_collision(CHAIR, OBSTACLE, begin=self._on_begin, separate=self._on_separate)
         self.v = 0.0  # forward ground speed, m/s
         self.v_lat = 0.0  # sideways slide, m/s (left positive)
         self.w = 0.0
+
+    def set_people(self, positions, radius: float, dt: float) -> None:
+        """Move the people (kinematic circles) to ``positions`` (n, 2) over the next ``dt`` s."""
+        while len(self.people) < len(positions):
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            body.position = tuple(positions[len(self.people)])
+            shape = pymunk.Circle(body, radius)
+            shape.collision_type = OBSTACLE
+            self.space.add(body, shape)
+            self.people.append(body)
+        for body, (x, y) in zip(self.people, positions):
+            px, py = body.position
+            body.velocity = ((x - px) / dt, (y - py) / dt)
 
     def _on_begin(self, arbiter, space, data):
         if self.in_contact == 0:

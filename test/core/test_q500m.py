@@ -35,3 +35,17 @@ def test_joystick_conversion():
     assert cmd_vel_to_joystick(0.4, 0.4, e) == (50, -50)  # turning left is the stick pushed left
     assert cmd_vel_to_joystick(-0.2, -0.8, e) == (-50, 100)
     assert cmd_vel_to_joystick(5.0, 9.0, e) == (100, -100)  # clamped to the envelope first
+
+
+def test_command_gate_watchdog_and_bad_commands():
+    from lrm_nav.core.q500m import CommandGate
+
+    gate = CommandGate(Envelope(max_speed=0.8, max_accel=0.5, max_decel=1.0), timeout=0.5)
+    assert gate.wheels(0.0, 0.1) == (0.0, 0.0)  # nothing yet: stay still
+    assert gate.accept(2.0, 0.0, now=0.0) == "commands beyond the envelope are clamped to it"
+    assert gate.wheels(0.1, 0.1) == pytest.approx((0.05, 0.0))
+    assert gate.accept(float("nan"), 0.0, now=0.2).startswith("ignored")
+    assert gate.wanted == (0.8, 0.0)  # the NaN did not replace the last good command
+    for i in range(20):
+        gate.wheels(0.2 + 0.1 * i, 0.1)
+    assert gate.current[0] == pytest.approx(0.0)  # silence past the timeout: braked to a stop

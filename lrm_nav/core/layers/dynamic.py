@@ -1,8 +1,11 @@
 """Moving hazards from the live depth stream: people in PPE, carts, anything not in the prior map.
 
 A cell is a moving hazard (100) when at least ``min_points`` depth returns in
-it lie ``z_min``..``z_max`` above the chair's ground plane and it is not within
-``static_margin`` of a static obstacle. It clears when a later frame sees
+it lie ``z_min``..``z_max`` above the chair's ground plane on a surface that is
+not ground-like (rising steeper than ``max_ground_angle``, as RTAB-Map's
+normal segmentation tells ground from obstacles: a slope patch ahead is ground,
+not a wall) and it is
+not within ``static_margin`` of a static obstacle. It clears when a later frame sees
 through it (a ray passes it at body height on its way to something farther)
 or when it has not been seen for ``decay`` seconds, so a person who walked on
 leaves no wall behind. Cells seen empty recently are 0; the rest unknown.
@@ -40,7 +43,7 @@ class DynamicMapper:
 
     def __init__(self, window_size: float, resolution: float, z_min: float = 0.10, z_max: float = 1.80,
                  static_margin: float = 0.30, decay: float = 1.0, min_range: float = 0.3, max_range: float = 8.0,
-                 min_points: int = 3, max_rays: int = 5000):
+                 min_points: int = 3, max_rays: int = 5000, max_ground_angle_deg: float = 35.0):
         self.hits = RollingGrid(window_size, resolution)
         self.free = RollingGrid(window_size, resolution)
         self.z_min, self.z_max = z_min, z_max
@@ -49,6 +52,8 @@ class DynamicMapper:
         self.min_range, self.max_range = min_range, max_range
         self.min_points = min_points
         self.max_rays = max_rays  # see-through rays per frame: a 640x480 frame is subsampled to these
+        # Returns from a surface tilted less than this from level are ground (a slope patch), not a hazard.
+        self.max_ground_angle = math.radians(max_ground_angle_deg)
         self.static: tuple[np.ndarray, GridGeometry] | None = None
 
     def set_static(self, risk: np.ndarray, geometry: GridGeometry) -> None:
@@ -68,7 +73,8 @@ class DynamicMapper:
         window = self.hits.recentre(x0, y0)
         self.free.recentre(x0, y0)
         proj = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range, self.max_range)
-        band = (proj.height >= self.z_min) & (proj.height <= self.z_max)
+        steep = camera.steep_surface(depth_m, intrinsics, base_in_world, self.max_ground_angle)[proj.mask]
+        band = (proj.height >= self.z_min) & (proj.height <= self.z_max) & steep
         cells = proj.cells(window, band)
         counts = np.bincount(cells[cells >= 0], minlength=window.width * window.height)
         detected = (counts >= self.min_points).reshape(window.shape) & ~self._near_static(window)

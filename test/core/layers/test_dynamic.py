@@ -81,3 +81,21 @@ def test_dilate():
     assert dilate(mask, 1).sum() == 5
     assert dilate(mask, 2).sum() == 13
     assert (dilate(mask, 0) == mask).all()
+
+
+def test_rising_ground_ahead_is_not_a_moving_hazard():
+    # A forward camera facing a 25-degree slope that starts 2 m ahead: its ground rises into the band
+    # above the chair's ground plane, but its normal is within 35 degrees of vertical.
+    slope = np.tan(np.radians(25.0))
+    k = Intrinsics(40.0, 40.0, 19.5, 14.5, 40, 30)
+    v, u = np.mgrid[0:30, 0:40].astype(np.float64)
+    ry = (v - k.cy) / k.fy
+    # A ray from 0.6 m up, direction (1, -ry) in x/z (the camera is level): z(t) = 0.6 - ry t, and the
+    # ground is z = slope * (x - 2) for x > 2. Depth t where they meet (rays that meet it at all).
+    t = (0.6 + 2 * slope) / (slope + ry)
+    depth = np.where((t > 2.0) & (t < 8.0), t, np.nan).astype(np.float32)
+    m = DynamicMapper(10.0, 0.30, min_points=1)
+    assert m.add_frame(CAMERA, depth, Intrinsics(40.0, 40.0, 19.5, 14.5, 40, 30), CHAIR, 0.0) == 0
+    # The same returns from a wall (a vertical surface) are hazards.
+    wall = np.full((30, 40), 3.0, np.float32)
+    assert DynamicMapper(10.0, 0.30).add_frame(CAMERA, wall, k, CHAIR, 0.0) > 0

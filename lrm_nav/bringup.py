@@ -1,0 +1,239 @@
+"""``lrm_nav_bringup``: start the node graph from one YAML, run its missions, stop everything cleanly.
+
+Our stand-in for ``ros2 launch`` (``launch/lrm_nav.launch.py`` is the same graph for Jazzy installs)::
+
+    nodes:                                  # each a console script with its params
+      - {executable: risk_fusion, params_file: risk_fusion.yaml, params: {method: noisy_or}}
+    missions_file: missions.yaml            # optional: the missions to run, in order
+    missions: [intake, transfer, egress]
+    places: {triage: [-24.0, 0.0], ...}     # what the missions' place names mean
+
+Each node's log streams to the terminal behind its name. On Ctrl-C or when the last mission ends every
+node is stopped (SIGINT, then SIGKILL); the exit code is non-zero if a node died or a mission failed.
+Relative paths are taken from the YAML's folder, then from the package's config/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from lrm_nav.io.paths import config_path
+from lrm_nav.process import NodeProcess
+
+
+def resolve(path, base: Path) -> str:
+    """``path`` as given if absolute, else beside the bringup file, else in the package's config/."""
+    candidate = Path(path)
+    if candidate.is_absolute() or (base / candidate).exists():
+        return str(base / candidate)
+    packaged = config_path(candidate.name)
+    return str(packaged if packaged.exists() else base / candidate)
+
+
+@dataclass
+class MissionResult:
+    name: str
+    reached: bool
+    reason: str
+    started: float
+    ended: float
+    goals_reached: int = 0
+    path: list = field(default_factory=list)  # (t, x, y, yaw)
+
+
+class MissionRunner:
+    """Sends each mission's goals on /goal_pose, the next once /lrm/mission/status says ``reached``."""
+
+    def __init__(self, node, missions: dict, places: dict, world_frame: str = "map"):
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry
+        from std_msgs.msg import String
+
+        from lrm_nav.io.ros import LIVE_QOS
+
+        self.node = node
+        self.missions = missions
+        self.places = places
+        self.world_frame = world_frame
+        self.goal_pub = node.create_publisher(PoseStamped, "/goal_pose", 10)
+        self.status: list = []
+        self.pose = None
+        node.create_subscription(String, "/lrm/mission/status", lambda m: self.status.append(json.loads(m.data)),
+                                 LIVE_QOS)
+        node.create_subscription(Odometry, "/odom", self._on_odom, 10)
+        self._msg_type = PoseStamped
+
+    def _on_odom(self, msg) -> None:
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        self.pose = (time.monotonic(), p.x, p.y, math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
+
+    def point(self, goal) -> tuple:
+        if isinstance(goal, str):
+            if goal not in self.places:
+                raise KeyError(f"mission goal {goal!r} is not a known place ({', '.join(sorted(self.places))})")
+            return tuple(self.places[goal])
+        return float(goal[0]), float(goal[1])
+
+    def _send(self, x: float, y: float) -> None:
+        msg = self._msg_type()
+        msg.header.frame_id = self.world_frame
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+        msg.pose.orientation.w = 1.0
+        self.goal_pub.publish(msg)
+
+    def run(self, name: str, should_stop, on_progress=print) -> MissionResult:
+        mission = self.missions[name]
+        goals = [self.point(g) for g in mission["goals"]]
+        start = time.monotonic()
+        deadline = start + float(mission.get("timeout", 300.0))
+        result = MissionResult(name, False, "", start, start)
+        for i, (gx, gy) in enumerate(goals):
+            self.status.clear()
+            sent_at = 0.0
+            on_progress(f"mission {name}: goal {i + 1}/{len(goals)} -> ({gx:.1f}, {gy:.1f})")
+            while True:
+                now = time.monotonic()
+                if self.pose is not None and (not result.path or now - result.path[-1][0] >= 0.1):
+                    result.path.append(self.pose)
+                if should_stop():
+                    result.reason = "stopped"
+                    result.ended = now
+                    return result
+                if now > deadline:
+                    result.reason = f"timed out after {mission.get('timeout')} s"
+                    result.ended = now
+                    return result
+                latest = self.status[-1] if self.status else None
+                if latest is None or latest.get("goal") is None or \
+                        math.hypot(latest["goal"][0] - gx, latest["goal"][1] - gy) > 1e-3:
+                    if now - sent_at > 1.0:  # resend until the controller has taken it
+                        self._send(gx, gy)
+                        sent_at = now
+                elif latest["state"] == "reached":
+                    result.goals_reached += 1
+                    break
+                elif latest["state"] == "aborted":
+                    result.reason = f"aborted: {latest['reason']}"
+                    result.ended = now
+                    return result
+                time.sleep(0.05)
+        result.reached = True
+        result.reason = "all goals reached"
+        result.ended = time.monotonic()
+        return result
+
+
+class Bringup:
+    """The processes of a bringup file."""
+
+    def __init__(self, spec: dict, base: Path, log_dir: Path | None = None, quiet: bool = False):
+        self.spec = spec
+        self.base = base
+        self.procs: list[NodeProcess] = []
+        self.log_dir = log_dir
+        self.quiet = quiet
+
+    def start(self) -> None:
+        width = max(len(n.get("name", n["executable"])) for n in self.spec["nodes"])
+        for entry in self.spec["nodes"]:
+            name = entry.get("name", entry["executable"])
+            params_file = resolve(entry["params_file"], self.base) if entry.get("params_file") else None
+            proc = NodeProcess(entry["executable"], params_file=params_file, params=entry.get("params"),
+                               log_path=(self.log_dir / f"{name}.log") if self.log_dir else None,
+                               stream_prefix=None if self.quiet else f"[{name:<{width}}] ",
+                               node_name=entry.get("name"))
+            self.procs.append(proc.start())
+
+    def dead(self) -> list:
+        return [p for p in self.procs if not p.alive()]
+
+    def stop(self) -> None:
+        for proc in self.procs:
+            proc.interrupt()
+        for proc in self.procs:
+            proc.stop(timeout=5.0)
+
+
+def places_of(spec: dict) -> dict:
+    places = dict(spec.get("places") or {})
+    return {k: tuple(v) for k, v in places.items()}
+
+
+def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None) -> tuple[int, list]:
+    """Start the graph, run the missions (if any), stop; returns (exit code, mission results)."""
+    from lrm_nav.io.spin import BackgroundNode
+
+    spec_path = Path(spec_path)
+    spec = yaml.safe_load(spec_path.read_text())
+    base = spec_path.parent
+    missions = {}
+    if spec.get("missions_file"):
+        missions = yaml.safe_load(Path(resolve(spec["missions_file"], base)).read_text())["missions"]
+    bringup = Bringup(spec, base, Path(log_dir) if log_dir else None, quiet)
+    stop = {"now": False}
+
+    def on_signal(signum, frame):
+        stop["now"] = True
+
+    previous = signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    results, code = [], 0
+    harness = None
+    try:
+        bringup.start()
+        harness = BackgroundNode("lrm_bringup")
+        recorder = recorder_factory(harness.node) if recorder_factory else None
+        runner = MissionRunner(harness.node, missions, places_of(spec), spec.get("world_frame", "map"))
+        names = spec.get("missions") or []
+        died = lambda: bool(bringup.dead())  # noqa: E731
+        if not names:
+            while not stop["now"] and not died():
+                time.sleep(0.2)
+        for name in names:
+            if stop["now"] or died():
+                break
+            if recorder:
+                recorder.begin(name)
+            result = runner.run(name, lambda: stop["now"] or died())
+            if recorder:
+                recorder.end(result)
+            results.append(result)
+            print(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
+                  f"{result.ended - result.started:.1f} s", flush=True)
+            if not result.reached:
+                code = 1
+                break
+        dead = bringup.dead()
+        if dead:
+            print(f"bringup: node(s) died: {', '.join(p.name for p in dead)}", file=sys.stderr, flush=True)
+            code = 1
+    finally:
+        if harness is not None:
+            harness.close()
+        bringup.stop()
+        signal.signal(signal.SIGINT, previous)
+    return code, results
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("bringup", help="the bringup YAML (nodes, params files, missions)")
+    parser.add_argument("--logs", help="also write each node's log to this folder")
+    parser.add_argument("--quiet", action="store_true", help="do not stream the nodes' logs")
+    args = parser.parse_args(argv)
+    code, _ = run(args.bringup, args.logs, args.quiet)
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
