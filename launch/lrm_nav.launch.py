@@ -1,0 +1,50 @@
+"""The demo's node graph for a ROS 2 Jazzy install: ``ros2 launch lrm_nav lrm_nav.launch.py``.
+
+The same graph as ``lrm_nav_bringup`` runs from a bringup YAML (``scripts/demo`` writes one under
+out/demo/): field_sim (or the real chair's drivers), the four hazard layers, risk_fusion and
+mppi_controller, each with its params file from the package's config/. World files (DEM, PLY) come as
+launch arguments. The missions are sent by ``lrm_nav_bringup`` (or any /goal_pose publisher).
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    config = os.path.join(get_package_share_directory("lrm_nav"), "config")
+
+    def params(name, **overrides):
+        return [os.path.join(config, name), overrides] if overrides else [os.path.join(config, name)]
+
+    args = [
+        DeclareLaunchArgument("sim", default_value="true", description="run field_sim in place of the chair"),
+        DeclareLaunchArgument("dem_file", default_value="", description="GeoTIFF DEM for slope_layer"),
+        DeclareLaunchArgument("map_file", default_value="", description="PLY prior map for static_layer"),
+        DeclareLaunchArgument("method", default_value="noisy_or", description="fusion rule"),
+        DeclareLaunchArgument("seed", default_value="1", description="field_sim trial seed"),
+    ]
+    nodes = [
+        Node(package="lrm_nav", executable="field_sim", name="field_sim", output="screen",
+             parameters=params("field_sim.yaml", seed=LaunchConfiguration("seed")),
+             condition=IfCondition(LaunchConfiguration("sim"))),
+        Node(package="lrm_nav", executable="slope_layer", name="slope_layer", output="screen",
+             parameters=params("slope_layer.yaml", dem_file=LaunchConfiguration("dem_file"),
+                               dem_origin=[500000.0, 100000.0])),
+        Node(package="lrm_nav", executable="static_layer", name="static_layer", output="screen",
+             parameters=params("static_layer.yaml", map_file=LaunchConfiguration("map_file"))),
+        Node(package="lrm_nav", executable="terrain_layer", name="terrain_layer", output="screen",
+             parameters=params("terrain_layer.yaml", label_source="topic")),
+        Node(package="lrm_nav", executable="dynamic_layer", name="dynamic_layer", output="screen",
+             parameters=params("dynamic_layer.yaml")),
+        Node(package="lrm_nav", executable="risk_fusion", name="risk_fusion", output="screen",
+             parameters=params("risk_fusion.yaml", method=LaunchConfiguration("method"))),
+        Node(package="lrm_nav", executable="mppi_controller", name="mppi_controller", output="screen",
+             parameters=params("mppi_controller.yaml", route_method=LaunchConfiguration("method"))),
+    ]
+    return LaunchDescription(args + nodes)

@@ -1,0 +1,114 @@
+"""rosbag2 bags (mcap or sqlite3) through the ``rosbags`` library, with rclpy's own CDR serialisation,
+so what we write ``ros2 bag`` reads, and any ``common_interfaces`` message in a bag replays."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+
+class BagError(RuntimeError):
+    """A bag that cannot be read or written; the text says why."""
+
+
+def message_class(msgtype: str):
+    """The rclpy class of ``pkg/msg/Name``; BagError for a type this install does not have."""
+    parts = msgtype.split("/")
+    if len(parts) != 3 or parts[1] != "msg":
+        raise BagError(f"unknown message type '{msgtype}' (expected pkg/msg/Name)")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
+    except (ImportError, AttributeError):
+        raise BagError(f"unknown message type '{msgtype}': no such message in this ROS install") from None
+
+
+def open_bag(path):
+    """An opened rosbags Reader of the bag folder (or its .mcap/.db3 file); BagError when unusable."""
+    from rosbags.rosbag2 import Reader
+
+    path = Path(path)
+    if path.is_file():
+        path = path.parent
+    if not path.exists():
+        raise BagError(f"bag not found: {path}")
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as err:  # rosbags raises its own errors and plain ones for damaged files
+        raise BagError(f"cannot open bag {path}: {err}") from None
+    return reader
+
+
+def read_messages(reader, topics=()):
+    """(topic, timestamp ns, rclpy message) of the bag in time order, for ``topics`` (all when empty).
+
+    Raises BagError for unknown types (before the first message) and for a truncated bag (where it breaks).
+    """
+    from rclpy.serialization import deserialize_message
+
+    connections = [c for c in reader.connections if not topics or c.topic in topics]
+    if topics and not connections:
+        raise BagError(f"none of the topics {list(topics)} is in the bag (it has "
+                       f"{', '.join(sorted({c.topic for c in reader.connections}))})")
+    classes = {c.id: message_class(c.msgtype) for c in connections}
+    try:
+        for connection, timestamp, raw in reader.messages(connections=connections):
+            yield connection.topic, timestamp, deserialize_message(bytes(raw), classes[connection.id])
+    except BagError:
+        raise
+    except Exception as err:
+        raise BagError(f"bag is damaged or truncated: {err}") from None
+
+
+class BagWriter:
+    """Writes rclpy messages to a new rosbag2 (mcap by default), one connection per topic."""
+
+    def __init__(self, path, storage: str = "mcap"):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}.get(storage)
+        if plugin is None:
+            raise BagError(f"storage must be mcap or sqlite3, got {storage!r}")
+        self._typestore = get_typestore(Stores.ROS2_JAZZY)
+        self._writer = Writer(Path(path), version=9, storage_plugin=plugin)
+        self._writer.open()
+        self._connections: dict = {}
+
+    def write(self, topic: str, msg, timestamp_ns: int) -> None:
+        from rclpy.serialization import serialize_message
+
+        if topic not in self._connections:
+            module, name = type(msg).__module__.split(".")[0], type(msg).__name__
+            self._connections[topic] = self._writer.add_connection(topic, f"{module}/msg/{name}",
+                                                                   typestore=self._typestore)
+        self._writer.write(self._connections[topic], int(timestamp_ns), serialize_message(msg))
+
+    def close(self) -> None:
+        self._writer.close()
+
+
+class TopicRecorder:
+    """Records ``topics`` ({name: rclpy message class}) heard by ``node`` into a BagWriter, stamped on arrival."""
+
+    def __init__(self, node, path, topics: dict, storage: str = "mcap"):
+        from rclpy.qos import qos_profile_sensor_data
+
+        self.writer = BagWriter(path, storage)
+        self.counts = dict.fromkeys(topics, 0)
+        self._node = node
+        self._lock = __import__("threading").Lock()
+        for topic, msg_type in topics.items():
+            node.create_subscription(msg_type, topic, lambda m, t=topic: self._on(t, m), qos_profile_sensor_data)
+
+    def _on(self, topic, msg) -> None:
+        with self._lock:
+            if self.writer is not None:
+                self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds)
+                self.counts[topic] += 1
+
+    def close(self) -> None:
+        with self._lock:
+            if self.writer is not None:
+                self.writer.close()
+                self.writer = None
