@@ -100,6 +100,8 @@ class Person:
         pts = np.vstack([self.waypoints, self.waypoints[:1]])
         seg = np.hypot(*np.diff(pts, axis=0).T)
         total = seg.sum()
+        if total <= 0.0:  # a person standing still
+            return float(pts[0, 0]), float(pts[0, 1])
         s = (self.phase + self.speed * t) % total
         i = int(np.searchsorted(np.cumsum(seg), s, side="right"))
         i = min(i, len(seg) - 1)
