@@ -15,6 +15,7 @@ mppi_controller:
     w_risk: 1.0             # weight of sum_t mu over the footprint (1 in the paper)
     w_terminal: 12.0
     w_heading: 0.5
+    w_route: 2.0            # beyond the paper: mean distance from the global route (0 turns it off)
     # Limits: the Q500M envelope for patient transport (config/q500m.yaml).
     v_max: 0.8
     v_min: 0.0              # no reversing: the cameras face forward

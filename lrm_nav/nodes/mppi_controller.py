@@ -26,7 +26,7 @@ from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, quaternion_from
 from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 
-_MPPI = ("samples", "horizon", "dt", "sigma_v", "sigma_w", "temperature", "w_risk", "w_terminal", "w_heading",
+_MPPI = ("samples", "horizon", "dt", "sigma_v", "sigma_w", "temperature", "w_risk", "w_terminal", "w_heading", "w_route",
          "v_max", "v_min", "w_max", "accel", "yaw_accel", "seed", "noise_bank")
 
 

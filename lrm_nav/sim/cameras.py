@@ -35,24 +35,25 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     best_t = np.full(n, np.inf)
     label = np.full(n, ADE["sky"], dtype=np.uint8)
 
-    # Ground: march until the ray is below the ground, then interpolate the crossing.
-    ts = np.arange(step, max_range + step, step)
-    prev_t = np.zeros(n)
-    prev_gap = o[2] - world.ground(np.full(1, o[0]), np.full(1, o[1]))[0][0] * np.ones(n)
-    hit_ground = np.zeros(n, dtype=bool)
-    for tk in ts:  # a loop over range steps; each step handles every ray at once
-        todo = ~hit_ground
-        if not todo.any():
-            break
-        p = o + tk * d[todo]
-        gap = p[:, 2] - world.ground(p[:, 0], p[:, 1])[0]
-        crossed = gap <= 0
-        idx = np.flatnonzero(todo)[crossed]
-        frac = prev_gap[idx] / np.maximum(prev_gap[idx] - gap[crossed], 1e-9)
-        best_t[idx] = prev_t[idx] + frac * (tk - prev_t[idx])
-        hit_ground[idx] = True
-        prev_gap[np.flatnonzero(todo)] = gap
-        prev_t[np.flatnonzero(todo)] = tk
+    # Ground: sample every ray at every step at once (in blocks of rays, to bound memory), take the first
+    # sample below the ground, and interpolate the crossing between it and the sample before.
+    ts = np.arange(0.0, max_range + step, step)
+    block = max(1, 400_000 // len(ts))
+    for lo in range(0, n, block):
+        db = d[lo : lo + block]
+        px = o[0] + ts[None, :] * db[:, 0:1]
+        py = o[1] + ts[None, :] * db[:, 1:2]
+        gap = o[2] + ts[None, :] * db[:, 2:3] - world.height_at(px, py)
+        below = gap <= 0.0
+        below[:, 0] = False  # the camera itself is above the ground
+        first = np.argmax(below, axis=1)
+        hit = below[np.arange(len(db)), first]
+        steps = first[hit]
+        rows = np.flatnonzero(hit)
+        before, after = gap[rows, steps - 1], gap[rows, steps]
+        frac = before / np.maximum(before - after, 1e-9)
+        best_t[lo + rows] = ts[steps - 1] + frac * step
+    hit_ground = np.isfinite(best_t)
     if hit_ground.any():
         p = o + best_t[hit_ground, None] * d[hit_ground]
         label[hit_ground] = world.ground_class(p[:, 0], p[:, 1])
@@ -80,7 +81,7 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
         ok = (disc >= 0) & (a > 1e-12)
         th = np.full(n, np.inf)
         th[ok] = (-b[ok] - np.sqrt(disc[ok])) / (2 * a[ok])
-        base = world.ground(np.array([px]), np.array([py]))[0][0]
+        base = world.height_at(np.array([px]), np.array([py]))[0]
         z = o[2] + th * d[:, 2]
         hit = ok & (th > 0) & (th < best_t) & (z >= base) & (z <= base + PERSON_HEIGHT)
         best_t[hit] = th[hit]

@@ -96,18 +96,19 @@ class Person:
     speed: float
     phase: float  # m along the route at t = 0
 
+    def __post_init__(self):
+        self._pts = np.vstack([self.waypoints, self.waypoints[:1]])
+        self._seg = np.hypot(*np.diff(self._pts, axis=0).T)
+        self._ends = np.cumsum(self._seg)
+
     def position(self, t: float) -> tuple:
-        pts = np.vstack([self.waypoints, self.waypoints[:1]])
-        seg = np.hypot(*np.diff(pts, axis=0).T)
-        total = seg.sum()
+        total = self._ends[-1] if len(self._ends) else 0.0
         if total <= 0.0:  # a person standing still
-            return float(pts[0, 0]), float(pts[0, 1])
+            return float(self._pts[0, 0]), float(self._pts[0, 1])
         s = (self.phase + self.speed * t) % total
-        i = int(np.searchsorted(np.cumsum(seg), s, side="right"))
-        i = min(i, len(seg) - 1)
-        start = s - (np.cumsum(seg)[i] - seg[i])
-        a = start / seg[i] if seg[i] > 0 else 0.0
-        p = pts[i] + a * (pts[i + 1] - pts[i])
+        i = min(int(np.searchsorted(self._ends, s, side="right")), len(self._seg) - 1)
+        a = (s - (self._ends[i] - self._seg[i])) / self._seg[i] if self._seg[i] > 0 else 0.0
+        p = self._pts[i] + a * (self._pts[i + 1] - self._pts[i])
         return float(p[0]), float(p[1])
 
 
@@ -158,6 +159,24 @@ class World:
                 gx[near] += np.where(d[near] > 1e-9, dh * dx[near] / d[near], 0.0)
                 gy[near] += np.where(d[near] > 1e-9, dh * dy[near] / d[near], 0.0)
         return h, gx, gy
+
+    def height_at(self, x, y) -> np.ndarray:
+        """Ground height at points (x, y) from a 0.1 m grid of it, bilinear: fast, for the cameras."""
+        if getattr(self, "_height_grid", None) is None:
+            xmin, ymin, xmax, ymax = self.extent
+            pad, res = 12.0, 0.1  # cameras see up to 10 m beyond the site's edge
+            gx = np.arange(xmin - pad, xmax + pad + res, res)
+            gy = np.arange(ymin - pad, ymax + pad + res, res)
+            X, Y = np.meshgrid(gx, gy)
+            self._height_grid = (self.ground(X, Y)[0].astype(np.float32), gx[0], gy[0], res)
+        grid, x0, y0, res = self._height_grid
+        u = np.clip((np.asarray(x) - x0) / res, 0, grid.shape[1] - 1.001)
+        v = np.clip((np.asarray(y) - y0) / res, 0, grid.shape[0] - 1.001)
+        c, r = u.astype(np.int64), v.astype(np.int64)
+        fu, fv = u - c, v - r
+        top = grid[r, c] * (1 - fu) + grid[r, c + 1] * fu
+        bottom = grid[r + 1, c] * (1 - fu) + grid[r + 1, c + 1] * fu
+        return top * (1 - fv) + bottom * fv
 
     def surface(self, x, y) -> np.ndarray:
         """The surface kind index (into SURFACE_NAMES) at points (x, y)."""

@@ -88,10 +88,35 @@ class Scenario:
     default_terrain: Terrain = TERRAIN_TYPES["hard"]
 
     def terrain_at(self, x: float, y: float) -> Terrain:
-        for patch in reversed(self.patches):
-            if patch.contains(x, y):
-                return patch.terrain
+        """The terrain under (x, y): looked up in a 0.1 m raster of the patches, built on first use."""
+        if getattr(self, "_raster", None) is None:
+            self._raster = self._rasterise(0.1)
+        index, x0, y0, res = self._raster
+        col, row = int((x - x0) // res), int((y - y0) // res)
+        if 0 <= row < index.shape[0] and 0 <= col < index.shape[1]:
+            k = index[row, col]
+            return self.patches[k - 1].terrain if k else self.default_terrain
         return self.default_terrain
+
+    def _rasterise(self, res: float):
+        boxes = []
+        for patch in self.patches:
+            if patch.circle is not None:
+                cx, cy, r = patch.circle
+                boxes.append((cx - r, cy - r, cx + r, cy + r))
+            else:
+                boxes.append((*patch.polygon.min(axis=0), *patch.polygon.max(axis=0)))
+        if not boxes:
+            return np.zeros((0, 0), np.int16), 0.0, 0.0, res
+        x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
+        x1, y1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
+        xs = x0 + (np.arange(int(math.ceil((x1 - x0) / res)) + 1) + 0.5) * res
+        ys = y0 + (np.arange(int(math.ceil((y1 - y0) / res)) + 1) + 0.5) * res
+        X, Y = np.meshgrid(xs, ys)
+        index = np.zeros(X.shape, np.int16)
+        for k, patch in enumerate(self.patches, start=1):  # later patches lie on top
+            index[patch.contains(X, Y)] = k
+        return index, x0, y0, res
 
     def ground(self, x: float, y: float):
         """(height m, dh/dx, dh/dy) of the ground at (x, y): the hills summed."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
-from lrm_nav.core.mppi.critics import FootprintCostMap
+from lrm_nav.core.mppi.critics import FootprintCostMap, RouteField
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
 from lrm_nav.core.mppi.route import lookahead_point, plan_route, route_blocked
 from lrm_nav.core.q500m import Footprint
@@ -144,6 +144,7 @@ class NavigationController:
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
             return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
+        self.optimizer.route_field = RouteField(self.route, self.window[1])
         point, nearest = lookahead_point(self.route, pose[:2], lookahead)
         remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
         target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))

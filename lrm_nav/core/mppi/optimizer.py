@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lrm_nav.core.mppi.critics import (BLOCKED, CriticData, FootprintCostMap, HeadingCritic, RiskCritic,
-                                       TerminalDistanceCritic)
+from lrm_nav.core.mppi.critics import (BLOCKED, OFF_MAP, CriticData, FootprintCostMap, HeadingCritic,
+                                       RiskCritic, RouteCritic, TerminalDistanceCritic)
 from lrm_nav.core.mppi.models import rate_limit, rollout
 
 
@@ -30,6 +30,7 @@ class MPPISettings:
     w_risk: float = 1.0
     w_terminal: float = 12.0
     w_heading: float = 0.5
+    w_route: float = 2.0  # beyond the paper: distance from the global route (0 turns it off)
     v_max: float = 0.8
     v_min: float = 0.0
     w_max: float = 0.8
@@ -50,7 +51,7 @@ class MPPISettings:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if not self.v_min <= self.v_max:
             raise ValueError(f"v_min ({self.v_min}) must not exceed v_max ({self.v_max})")
-        for name in ("sigma_v", "sigma_w", "w_risk", "w_terminal", "w_heading"):
+        for name in ("sigma_v", "sigma_w", "w_risk", "w_terminal", "w_heading", "w_route"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name} must not be negative, got {getattr(self, name)}")
 
@@ -72,7 +73,8 @@ class MPPIOptimizer:
         self.rng = np.random.default_rng(settings.seed)
         self.nominal = np.zeros((settings.horizon, 2), dtype=np.float32)
         self.critics = [RiskCritic(settings.w_risk), TerminalDistanceCritic(settings.w_terminal),
-                        HeadingCritic(settings.w_heading)]
+                        HeadingCritic(settings.w_heading), RouteCritic(settings.w_route)]
+        self.route_field = None  # set by the controller each cycle
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
             self._bank = self.rng.standard_normal((2, settings.horizon, settings.noise_bank + settings.samples),
@@ -114,10 +116,10 @@ class MPPIOptimizer:
         w = rate_limit(w, current[1], -s.w_max, s.w_max, s.yaw_accel * s.dt)
         return v, w
 
-    def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target):
+    def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
         x, y, yaw = rollout(state, v, w, self.settings.dt)
-        data = CriticData(x, y, yaw, costmap, target)
+        data = CriticData(x, y, yaw, costmap, target, start_depth=start_depth, route=self.route_field)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
@@ -127,7 +129,12 @@ class MPPIOptimizer:
         """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y)."""
         s = self.settings
         v, w = self._sample(current)
-        costs, collision, data = self.score(v, w, state, costmap, target)
+        here = float(costmap.footprint_values(*(np.array([[c]], np.float32) for c in state))[0, 0])
+        if here >= OFF_MAP:
+            self.reset()
+            return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
+        start_depth = here - float(BLOCKED) if here >= BLOCKED else -1.0
+        costs, collision, data = self.score(v, w, state, costmap, target, start_depth)
         free = ~collision
         if not free.any():
             self.reset()
@@ -140,7 +147,11 @@ class MPPIOptimizer:
         nv, nw = v @ weights, w @ weights
         # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
         x, y, yaw = rollout(state, nv[:, None], nw[:, None], s.dt)
-        if costmap.footprint_values(x, y, yaw).max() >= BLOCKED:
+        if start_depth >= 0.0:
+            hits = bool(costmap.outline_hits(x, y, yaw).any())
+        else:
+            hits = costmap.footprint_values(x, y, yaw).max() >= BLOCKED
+        if hits:
             nv, nw = v[:, best], w[:, best]
             x, y, yaw = data.x[:, best : best + 1], data.y[:, best : best + 1], data.yaw[:, best : best + 1]
         plan = np.stack([x[:, 0], y[:, 0], yaw[:, 0]], axis=1)

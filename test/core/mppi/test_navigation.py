@@ -71,3 +71,13 @@ def test_the_shipped_configs_hold_the_paper_values():
     assert paper == {"samples": 1000, "horizon": 40, "dt": 0.1, "sigma_v": 0.2, "sigma_w": 0.1, "temperature": 0.4,
                      "w_risk": 1.0, "w_terminal": 12.0, "w_heading": 0.5}
     assert {k: ours[k] for k in paper} == paper
+
+
+def test_a_chair_that_finds_itself_too_close_backs_out_instead_of_freezing():
+    # The map changed under it: a wall cell (x in [0.9, 1.2]) now lies within the footprint's clearance
+    # of a chair at x = 0.2 facing it (its front 0.15 m from the wall, its corners 0.33 m as it turns).
+    # It may not touch the wall, but it must be able to turn away and leave.
+    mu = fill(world_grid(), 0.9, 1.2, -10, 10, 1.0)
+    poses, decisions = drive(mu, (-3.0, 0.0), start=(0.2, 0.0, 0.0), steps=300)
+    assert reached(decisions), decisions[-1].reason
+    assert_never_lethal(mu, poses)
