@@ -91,8 +91,9 @@ class FootprintCostMap:
         return self.table[self._index(u, v)]
 
     def outline_hits(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, spacing: float = 0.05) -> np.ndarray:
-        """Per pose (any shape): does the chair's real (unpadded) outline, sampled every ``spacing`` m,
-        touch a lethal square or leave the map? Exact at the fine grid; costlier than the circles."""
+        """Per pose (any shape): how many points of the chair's real (unpadded) outline, sampled every
+        ``spacing`` m, lie in a lethal square or off the map. Exact at the fine grid; costlier than the
+        circles."""
         fp = self.footprint
         hl, hw = fp.length / 2.0, fp.width / 2.0
         corners = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]]) + [fp.x_offset, 0.0]
@@ -105,12 +106,12 @@ class FootprintCostMap:
         u0 = (x - np.float32(self._x0)) * inv
         v0 = (y - np.float32(self._y0)) * inv
         c, s = np.cos(yaw), np.sin(yaw)
-        hit = np.zeros(np.shape(x), dtype=bool)
+        hits = np.zeros(np.shape(x), dtype=np.int32)
         for px, py in pts:
             u = u0 + (px * c - py * s) * inv
             v = v0 + (px * s + py * c) * inv
-            hit |= np.take(self.lethal_fine, self._index(u, v))
-        return hit
+            hits += np.take(self.lethal_fine, self._index(u, v))
+        return hits
 
     def footprint_values(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
         """Per pose (any shape), the highest table value over the footprint's circles."""
@@ -181,6 +182,7 @@ class CriticData:
     footprint_risk: np.ndarray | None = None  # (h, k), filled by RiskCritic
     collision: np.ndarray | None = None  # (k,), filled by RiskCritic
     start_depth: float = -1.0  # how deep the chair's pose now reaches into a clearance (m); < 0: clear
+    start_hits: int = 0  # outline points of the chair's pose now in lethal cells (when start_depth >= 0)
     route: RouteField | None = None
 
 
@@ -201,8 +203,11 @@ class RiskCritic:
             extra = 0.0
         else:
             # Already inside a clearance (the map changed under the chair): the circles cannot tell a way
-            # out from a way in, so the real outline is tested exactly; it pays to stay inside.
-            data.collision = data.costmap.outline_hits(data.x, data.y, data.yaw).any(axis=0) | (deepest >= OFF_MAP)
+            # out from a way in, so the real outline is tested exactly: no rollout may put more of it in
+            # lethal cells than is there now (none, unless a new obstacle appeared on the chair), and it
+            # pays to stay inside.
+            hits = data.costmap.outline_hits(data.x, data.y, data.yaw)
+            data.collision = (hits > data.start_hits).any(axis=0) | (deepest >= OFF_MAP)
             extra = self.INTRUSION * np.maximum(values - BLOCKED, 0.0).sum(axis=0)
         data.footprint_risk = np.minimum(values, np.float32(1.0), out=values)
         return np.float32(self.weight) * data.footprint_risk.sum(axis=0) + extra

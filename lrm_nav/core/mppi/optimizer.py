@@ -116,10 +116,12 @@ class MPPIOptimizer:
         w = rate_limit(w, current[1], -s.w_max, s.w_max, s.yaw_accel * s.dt)
         return v, w
 
-    def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0):
+    def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0,
+              start_hits=0):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
         x, y, yaw = rollout(state, v, w, self.settings.dt)
-        data = CriticData(x, y, yaw, costmap, target, start_depth=start_depth, route=self.route_field)
+        data = CriticData(x, y, yaw, costmap, target, start_depth=start_depth, start_hits=start_hits,
+                          route=self.route_field)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
@@ -134,7 +136,10 @@ class MPPIOptimizer:
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
         start_depth = here - float(BLOCKED) if here >= BLOCKED else -1.0
-        costs, collision, data = self.score(v, w, state, costmap, target, start_depth)
+        start_hits = 0
+        if start_depth >= 0.0:
+            start_hits = int(costmap.outline_hits(*(np.array([[c]], np.float32) for c in state))[0, 0])
+        costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits)
         free = ~collision
         if not free.any():
             self.reset()
@@ -148,7 +153,7 @@ class MPPIOptimizer:
         # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
         x, y, yaw = rollout(state, nv[:, None], nw[:, None], s.dt)
         if start_depth >= 0.0:
-            hits = bool(costmap.outline_hits(x, y, yaw).any())
+            hits = bool((costmap.outline_hits(x, y, yaw) > start_hits).any())
         else:
             hits = costmap.footprint_values(x, y, yaw).max() >= BLOCKED
         if hits:
