@@ -123,7 +123,8 @@ def shortest_path_length(world: World, site: GridGeometry, static: np.ndarray, s
     return float(np.hypot(*np.diff(pts, axis=0).T).sum())
 
 
-def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, keep_path: bool = False) -> dict:
+def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, keep_path: bool = False,
+              max_time: float = 0.0) -> dict:
     """Drive one trial with ``method``; returns its record (metrics, and the path if asked)."""
     settings = settings or RunSettings()
     world = generate_world(trial.world_seed, trial.rho)
@@ -150,6 +151,8 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
     controller.set_goal(*trial.goal)
 
     timeout = optimal / settings.speed_for_timeout + 30.0
+    if max_time:
+        timeout = min(timeout, max_time)
     dt = settings.control_period
     physics_dt = dt / settings.physics_steps
     boxes = world.wall_boxes()

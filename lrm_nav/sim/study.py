@@ -1,0 +1,209 @@
+"""``scripts/montecarlo``: the paired Monte-Carlo study of the fusion methods (the paper's Table I).
+
+Every (trial, method) pair is one run of ``lrm_nav.sim.montecarlo.run_trial`` in a worker process;
+``runs.csv`` gets a row as each run finishes (``--resume`` skips what is there), then ``table.md`` /
+``table.csv`` in the layout of Table I, paired comparisons of Noisy-OR against each method with
+bootstrap confidence intervals, and PNG plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from lrm_nav.sim.montecarlo import METHODS, RunSettings, make_trials, run_trial
+
+FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
+          "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s"]
+LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
+
+
+def _job(args):
+    trial, method, max_time = args
+    return run_trial(trial, method, RunSettings(), max_time=max_time)
+
+
+def read_runs(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        for key in ("index", "world_seed", "success", "collisions", "collided", "high_risk_entry"):
+            row[key] = int(row[key])
+        for key in ("rho", "path_m", "shortest_m", "spl", "clearance_m", "peak_risk", "time_s"):
+            row[key] = float(row[key])
+    return rows
+
+
+def _mean_std(values) -> str:
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return "—"
+    return f"{values.mean():.2f} ± {values.std():.2f}"
+
+
+def summarise(rows: list[dict], densities, methods) -> tuple[list[list[str]], dict]:
+    """Table I: per metric and density, one cell per method; and the numbers behind it."""
+    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    table, numbers = [], {}
+    metrics = [
+        ("SPL", lambda r: [x["spl"] for x in r]),
+        ("Obstacle clearance (m)", lambda r: [x["clearance_m"] for x in r]),
+        ("Collision Rate (%)", None),
+        ("Collisions", lambda r: [x["collisions"] for x in r if x["collided"]]),
+        ("High-Risk Zone Entry Rate (%)", None),
+        ("Conditional Peak Risk", lambda r: [x["peak_risk"] for x in r if x["high_risk_entry"]]),
+    ]
+    for name, values in metrics:
+        for rho in densities:
+            line = [name, f"{rho:g}"]
+            for method in order:
+                runs = [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
+                if name == "Collision Rate (%)":
+                    v = 100.0 * np.mean([r["collided"] for r in runs]) if runs else float("nan")
+                    cell = f"{v:.1f}"
+                elif name == "High-Risk Zone Entry Rate (%)":
+                    v = 100.0 * np.mean([r["high_risk_entry"] for r in runs]) if runs else float("nan")
+                    cell = f"{v:.1f}"
+                else:
+                    vals = values(runs)
+                    v = float(np.mean(vals)) if len(vals) else float("nan")
+                    cell = _mean_std(vals)
+                numbers[(name, rho, method)] = v
+                line.append(cell)
+            table.append(line)
+    return table, numbers
+
+
+def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples=2000, seed=0) -> list[list[str]]:
+    """Per density and method: mean per-run difference (reference - method) of SPL, clearance, collisions
+    and peak risk over the same trials, with a 95% bootstrap confidence interval."""
+    rng = np.random.default_rng(seed)
+    out = []
+    by_key = {(r["method"], r["rho"], r["index"]): r for r in rows}
+    for rho in densities:
+        for method in methods:
+            if method == reference:
+                continue
+            line = [f"{rho:g}", LABELS.get(method, method)]
+            for key in ("spl", "clearance_m", "collisions", "peak_risk"):
+                diffs = [by_key[(reference, rho, i)][key] - by_key[(method, rho, i)][key]
+                         for (m, r, i) in by_key if m == method and r == rho and (reference, rho, i) in by_key]
+                if not diffs:
+                    line.append("—")
+                    continue
+                diffs = np.asarray(diffs, dtype=float)
+                boots = rng.choice(diffs, size=(resamples, diffs.size), replace=True).mean(axis=1)
+                lo, hi = np.percentile(boots, [2.5, 97.5])
+                line.append(f"{diffs.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
+            out.append(line)
+    return out
+
+
+def write_tables(out: Path, rows, densities, methods) -> None:
+    table, _ = summarise(rows, densities, methods)
+    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    header = ["Metric", "rho"] + [LABELS.get(m, m) for m in order]
+    with (out / "table.csv").open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(table)
+    counts = {m: sum(1 for r in rows if r["method"] == m) for m in order}
+    lines = [f"# Monte-Carlo study: {len(rows)} runs ({', '.join(f'{LABELS[m]} {n}' for m, n in counts.items())})",
+             "", "Mean ± std over runs. Collisions: over runs with at least one contact; conditional peak risk:",
+             "over runs with a high-risk zone entry (ground-truth risk above 0.3 on the chair's path).", "",
+             "| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    lines += ["| " + " | ".join(line) + " |" for line in table]
+    lines += ["", "## Paired comparison: Noisy-OR minus each method, per run (95% bootstrap CI)", "",
+              "| rho | vs | SPL | clearance (m) | collisions | peak risk |", "| --- | --- | --- | --- | --- | --- |"]
+    lines += ["| " + " | ".join(line) + " |" for line in paired(rows, densities, methods)]
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+
+
+def write_plots(out: Path, rows, densities, methods) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    _, numbers = summarise(rows, densities, methods)
+    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    names = sorted({k[0] for k in numbers})
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7))
+    for ax, name in zip(axes.flat, names):
+        width = 0.8 / max(len(order), 1)
+        for j, method in enumerate(order):
+            ax.bar(np.arange(len(densities)) + j * width, [numbers[(name, rho, method)] for rho in densities],
+                   width, label=LABELS.get(method, method))
+        ax.set_xticks(np.arange(len(densities)) + width * (len(order) - 1) / 2)
+        ax.set_xticklabels([f"rho {rho:g}" for rho in densities])
+        ax.set_title(name)
+    axes.flat[0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "metrics.png", dpi=90)
+    plt.close(fig)
+
+
+def progress(done: int, total: int, start: float) -> None:
+    elapsed = time.monotonic() - start
+    rate = done / elapsed if elapsed > 0 else 0.0
+    left = (total - done) / rate if rate > 0 else float("inf")
+    bar = "#" * int(30 * done / max(total, 1))
+    eta = f"{left / 60:.1f} min" if math.isfinite(left) else "?"
+    sys.stderr.write(f"\r[{bar:<30}] {done}/{total} runs, {rate * 60:.1f} runs/min, {eta} left ")
+    sys.stderr.flush()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=50, help="runs per density (default 50)")
+    parser.add_argument("--densities", type=float, nargs="+", default=[1.0, 1.5, 2.0])
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="out/montecarlo")
+    parser.add_argument("--resume", action="store_true", help="keep runs.csv and skip the runs it has")
+    parser.add_argument("--quick", action="store_true", help="5 runs per density")
+    parser.add_argument("--max-time", type=float, default=0.0, help="cap each run's simulated time (s)")
+    args = parser.parse_args(argv)
+    runs = 5 if args.quick else args.runs
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "runs.csv"
+    if not args.resume and csv_path.exists():
+        csv_path.unlink()
+    done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
+    trials = make_trials(runs, args.densities, args.seed)
+    jobs = [(t, m, args.max_time) for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
+    new_file = not csv_path.exists()
+    start = time.monotonic()
+    with csv_path.open("a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
+        if new_file:
+            writer.writeheader()
+        with get_context("spawn").Pool(max(1, args.workers)) as pool:
+            for i, record in enumerate(pool.imap_unordered(_job, jobs), start=1):
+                writer.writerow(record)
+                f.flush()  # an interrupted study loses nothing
+                progress(i, len(jobs), start)
+    sys.stderr.write("\n")
+    rows = [r for r in read_runs(csv_path) if r["method"] in args.methods and r["rho"] in args.densities]
+    write_tables(out, rows, args.densities, args.methods)
+    write_plots(out, rows, args.densities, args.methods)
+    print((out / "table.md").read_text())
+    print(f"montecarlo: {len(jobs)} runs in {time.monotonic() - start:.0f} s; wrote {out}/runs.csv, table.md, "
+          "table.csv, metrics.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

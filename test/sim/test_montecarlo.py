@@ -1,0 +1,72 @@
+"""The Monte-Carlo study: paired trials, a real run's record, and the tables built from runs.csv."""
+
+import csv
+import math
+
+import numpy as np
+
+from lrm_nav.sim.montecarlo import PROFILES, Trial, make_trials, run_trial
+from lrm_nav.sim.study import FIELDS, main, paired, read_runs, summarise
+
+
+def test_trials_are_paired_and_reproducible():
+    a, b = make_trials(4, [1.0, 2.0], seed=3), make_trials(4, [1.0, 2.0], seed=3)
+    assert a == b and len(a) == 8
+    assert [t.profile for t in a[:3]] == list(PROFILES)
+    assert len({t.world_seed for t in a}) == 8  # every trial its own world
+    assert make_trials(4, [1.0], seed=4)[0].world_seed != a[0].world_seed
+
+
+def test_a_short_run_gives_a_complete_record():
+    # Triage to 3 m south (seed 1 has clear ground there): a quick success.
+    trial = Trial(0, 1.0, 1, "intake", (-24.0, 0.0, -1.5708), (-24.0, -3.0))
+    r = run_trial(trial, "noisy_or", max_time=30.0)
+    assert r["outcome"] == "success" and r["success"] == 1
+    assert 2.5 < r["path_m"] < 5.0 and 0.5 <= r["spl"] <= 1.0
+    assert r["collisions"] == 0 and r["clearance_m"] > 0.3
+    assert 0.0 <= r["peak_risk"] <= 1.0 and r["high_risk_entry"] in (0, 1)
+
+
+def fake_rows():
+    rng = np.random.default_rng(0)
+    rows = []
+    for rho in (1.0, 2.0):
+        for i in range(6):
+            for method in ("noisy_or", "none"):
+                collisions = int(rng.integers(0, 3))
+                rows.append({"index": i, "rho": rho, "world_seed": i, "profile": "intake", "method": method,
+                             "outcome": "success", "success": 1, "path_m": 10.0, "shortest_m": 9.0,
+                             "spl": float(rng.uniform(0.5, 1.0)), "clearance_m": float(rng.uniform(0, 1)),
+                             "collisions": collisions, "collided": int(collisions > 0),
+                             "high_risk_entry": int(rng.integers(0, 2)), "peak_risk": float(rng.uniform(0.3, 1)),
+                             "time_s": 30.0})
+    return rows
+
+
+def test_table_has_the_papers_layout_and_sane_values():
+    rows = fake_rows()
+    table, numbers = summarise(rows, [1.0, 2.0], ["noisy_or", "none"])
+    assert len(table) == 6 * 2 and all(len(line) == 4 for line in table)
+    assert [line[0] for line in table[::2]] == ["SPL", "Obstacle clearance (m)", "Collision Rate (%)", "Collisions",
+                                               "High-Risk Zone Entry Rate (%)", "Conditional Peak Risk"]
+    for (name, rho, method), v in numbers.items():
+        assert math.isfinite(v)
+        if "%" in name:
+            assert 0.0 <= v <= 100.0
+    comparisons = paired(rows, [1.0, 2.0], ["noisy_or", "none"])
+    assert len(comparisons) == 2 and all(len(c) == 6 for c in comparisons)
+
+
+def test_resume_skips_what_is_done(tmp_path):
+    out = tmp_path / "study"
+    out.mkdir()
+    rows = fake_rows()
+    with (out / "runs.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=FIELDS)
+        writer.writeheader()
+        # The runs that make_trials(6, [1.0, 2.0], seed=0) would give: indices 0..5 per density.
+        writer.writerows(rows)
+    assert main(["--runs", "6", "--densities", "1.0", "2.0", "--methods", "noisy_or", "none", "--resume",
+                 "--out", str(out), "--workers", "1"]) == 0
+    assert len(read_runs(out / "runs.csv")) == len(rows)  # nothing was run again
+    assert (out / "table.md").read_text().count("|") > 50 and (out / "metrics.png").exists()
