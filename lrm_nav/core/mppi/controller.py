@@ -81,7 +81,11 @@ class NavigationController:
 
     def set_fused(self, mu: np.ndarray, geometry: GridGeometry) -> None:
         """The newest fused window (mu 0..1; NaN unknown)."""
-        self.window = (np.asarray(mu, dtype=np.float32), geometry)
+        mu = np.asarray(mu, dtype=np.float32)
+        if self.window is not None and self.window[1] == geometry and np.array_equal(self.window[0], mu,
+                                                                                       equal_nan=True):
+            return  # the same map again: keep the prepared cost map
+        self.window = (mu, geometry)
         self.costmap = FootprintCostMap(mu, geometry, self.settings.footprint, self._lethal)
 
     # Route --------------------------------------------------------------------------------------------
