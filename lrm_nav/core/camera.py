@@ -55,6 +55,12 @@ class Intrinsics:
         if not (self.fx > 0 and self.fy > 0 and self.width > 0 and self.height > 0):
             raise ValueError(f"camera intrinsics must have positive focal lengths and size, got {self}")
 
+    @classmethod
+    def from_fov(cls, width: int, height: int, hfov: float) -> Intrinsics:
+        """A centred pinhole camera of ``width`` x ``height`` pixels and horizontal field of view ``hfov`` rad."""
+        f = (width / 2.0) / math.tan(hfov / 2.0)
+        return cls(f, f, (width - 1) / 2.0, (height - 1) / 2.0, width, height)
+
 
 @dataclass(frozen=True)
 class Pose3:

@@ -9,6 +9,20 @@ from __future__ import annotations
 from lrm_nav.core.q500m import Envelope, cmd_vel_to_joystick
 
 
+def declare_envelope(node) -> None:
+    """Declare the Q500M envelope's parameters (max_speed, ..., max_decel) with their defaults."""
+    defaults = Envelope()
+    for name, value in defaults.__dict__.items():
+        node.declare_parameter(name, value)
+
+
+def envelope_from_parameters(node) -> Envelope:
+    """The envelope the node's parameters give; ValueError when one is unusable."""
+    envelope = Envelope(**{n: float(node.get_parameter(n).value) for n in Envelope().__dict__})
+    envelope.validate()
+    return envelope
+
+
 class BackendError(RuntimeError):
     """A backend that cannot start; the text says why."""
 

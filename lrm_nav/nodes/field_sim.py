@@ -21,7 +21,8 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Float32, Int32
 
 from lrm_nav.core.camera import Intrinsics, Pose3, rotation_quaternion
-from lrm_nav.core.q500m import CommandGate, Envelope
+from lrm_nav.core.q500m import CommandGate
+from lrm_nav.io.base_backends import declare_envelope, envelope_from_parameters
 from lrm_nav.io.camera_inputs import declare_cameras
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
@@ -45,9 +46,7 @@ class FieldSimNode(Node):
         self.declare_parameter("camera_hfov_deg", 90.0)  # the Gemini 336L's depth field of view is about 90
         self.declare_parameter("camera_rate", 5.0)
         self.declare_parameter("max_range", 10.0)
-        defaults = Envelope()
-        for name in defaults.__dict__:
-            self.declare_parameter(name, getattr(defaults, name))
+        declare_envelope(self)
         self.declare_parameter("mass", 250.0)
         self.declare_parameter("cmd_timeout", 0.5)
         self.declare_parameter("odom_rate", 50.0)
@@ -62,12 +61,10 @@ class FieldSimNode(Node):
             if not math.isfinite(pose[0]):
                 x, y = self.world.place(p("start"))
                 pose = [x, y, pose[2]]
-            envelope = Envelope(**{n: float(p(n)) for n in defaults.__dict__})
-            envelope.validate()
+            envelope = envelope_from_parameters(self)
             self.cameras = declare_cameras(self)
-            w, h, fov = int(p("camera_width")), int(p("camera_height")), math.radians(float(p("camera_hfov_deg")))
-            f = (w / 2.0) / math.tan(fov / 2.0)
-            self.intrinsics = Intrinsics(f, f, (w - 1) / 2.0, (h - 1) / 2.0, w, h)
+            w, h = int(p("camera_width")), int(p("camera_height"))
+            self.intrinsics = Intrinsics.from_fov(w, h, math.radians(float(p("camera_hfov_deg"))))
         except (ValueError, KeyError, OSError) as err:
             raise NodeStartupError(f"field_sim cannot start: {err}") from None
         self.chair = SimulatedChair(self.world.scenario(), pose, mass=float(p("mass")))
@@ -113,7 +110,7 @@ class FieldSimNode(Node):
         self.chair.set_people(people, PERSON_RADIUS, self.dt)
         self.chair.step(*self.gate.wheels(now, self.dt), self.dt)
         x, y, yaw = self.chair.pose
-        z, gx, gy = (float(a[0]) for a in self.world.ground(np.array([x]), np.array([y])))
+        z, gx, gy = self.world.ground_at(x, y)
         v, w = self.chair.velocity
         msg = Odometry()
         msg.header.stamp = self.get_clock().now().to_msg()

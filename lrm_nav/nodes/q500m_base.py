@@ -15,8 +15,9 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 
-from lrm_nav.core.q500m import CommandGate, Envelope
-from lrm_nav.io.base_backends import BackendError, FakeBackend, LuciBackend
+from lrm_nav.core.q500m import CommandGate
+from lrm_nav.io.base_backends import (BackendError, FakeBackend, LuciBackend, declare_envelope,
+                                      envelope_from_parameters)
 from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 
 BACKENDS = ("fake", "luci")
@@ -29,9 +30,7 @@ class Q500MBaseNode(Node):
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0],
                                ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY))
         self.declare_parameter("scenario", "")
-        defaults = Envelope()
-        for name in ("max_speed", "max_reverse_speed", "max_yaw_rate", "max_accel", "max_yaw_accel", "max_decel"):
-            self.declare_parameter(name, getattr(defaults, name))
+        declare_envelope(self)
         self.declare_parameter("mass", 250.0)  # kg, chair and patient
         self.declare_parameter("cmd_timeout", 0.5)
         self.declare_parameter("odom_rate", 50.0)
@@ -41,8 +40,7 @@ class Q500MBaseNode(Node):
         p = lambda name: self.get_parameter(name).value  # noqa: E731
         self.status = StatusReporter(self)
         try:
-            self.envelope = Envelope(**{n: float(p(n)) for n in defaults.__dict__})
-            self.envelope.validate()
+            self.envelope = envelope_from_parameters(self)
             for name in ("cmd_timeout", "odom_rate", "mass"):
                 if not float(p(name)) > 0.0:
                     raise ValueError(f"{name} must be positive, got {p(name)}")

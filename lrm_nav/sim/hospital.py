@@ -160,6 +160,11 @@ class World:
                 gy[near] += np.where(d[near] > 1e-9, dh * dy[near] / d[near], 0.0)
         return h, gx, gy
 
+    def ground_at(self, x: float, y: float) -> tuple[float, float, float]:
+        """(height, dh/dx, dh/dy) of the ground at one point, as floats."""
+        h, gx, gy = self.ground(np.array([x]), np.array([y]))
+        return float(h[0]), float(gx[0]), float(gy[0])
+
     def height_at(self, x, y) -> np.ndarray:
         """Ground height at points (x, y) from a 0.1 m grid of it, bilinear: fast, for the cameras."""
         if getattr(self, "_height_grid", None) is None:
