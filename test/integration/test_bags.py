@@ -75,12 +75,18 @@ def test_recorded_field_bag_through_layers_fusion_and_controller(ros, launch):
     fused = ros.collect(OccupancyGrid, "/lrm/risk/fused", LIVE_QOS)
     status = ros.collect(String, "/lrm/mission/status", LIVE_QOS)
     cmds = ros.collect(Twist, "/cmd_vel", LIVE_QOS)
-    launch("terrain_layer", params_file=config_path("terrain_layer.yaml"), params={"label_source": "topic"})
-    launch("dynamic_layer", params_file=config_path("dynamic_layer.yaml"))
-    launch("risk_fusion", params_file=config_path("risk_fusion.yaml"),
-           params={"required_layers": ["terrain", "dynamic"]})
-    launch("mppi_controller", params_file=config_path("mppi_controller.yaml"))
-    time.sleep(3.0)  # let the subscribers come up: the bag's first goal must not be missed
+    nodes = [
+        (launch("terrain_layer", params_file=config_path("terrain_layer.yaml"), params={"label_source": "topic"}),
+         "terrain from"),
+        (launch("dynamic_layer", params_file=config_path("dynamic_layer.yaml")), "moving hazards"),
+        (launch("risk_fusion", params_file=config_path("risk_fusion.yaml"),
+                params={"required_layers": ["terrain", "dynamic"]}), "fusing"),
+        (launch("mppi_controller", params_file=config_path("mppi_controller.yaml")), "MPPI 1000 x 40"),
+    ]
+    # Every node up (and a moment for discovery) before the bag plays: its first goal must not be missed.
+    for proc, started in nodes:
+        assert wait_for(lambda: started in proc.log(), 60.0), proc.log()
+    time.sleep(2.0)
     replay = launch("bag_replay", params={"bag": str(FIELD_BAG), "rate": 1.0})
     assert wait_for(lambda: len(fused) > 10 and len(terrain) > 5 and len(dynamic) > 5, 40.0), replay.log()
     # Terrain: the costs of what the sim's cameras see (road 5, path 5, earth 40, grass 20, dirt track 35,
