@@ -20,6 +20,10 @@ class GridMessageError(ValueError):
     """A grid message that cannot be used; the text says why."""
 
 
+class GridFrameError(GridMessageError):
+    """A well-formed grid in a frame other than ``world_frame``."""
+
+
 def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
     """Yaw (rad) of a quaternion, REP 103 z-up."""
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -99,3 +103,15 @@ def msg_from_grid(risk: np.ndarray, geometry: GridGeometry, frame_id: str, stamp
     # array('b', bytes) is ~1000x faster than assigning a list for large grids.
     msg.data = array.array("b", np.ascontiguousarray(cells).tobytes())
     return msg
+
+
+def grid_in_frame(msg: OccupancyGrid, world_frame: str) -> tuple[np.ndarray, GridGeometry]:
+    """``grid_from_msg`` for a grid that must be in ``world_frame`` (there is no tf2 to move it)."""
+    if msg.header.frame_id != world_frame:
+        raise GridFrameError(f"grid in frame '{msg.header.frame_id}', expected world_frame '{world_frame}'")
+    return grid_from_msg(msg)
+
+
+def drop_reason(err: GridMessageError) -> str:
+    """The one log line a node gives for a grid it drops."""
+    return f"dropped a {err}" if isinstance(err, GridFrameError) else f"dropped malformed grid: {err}"

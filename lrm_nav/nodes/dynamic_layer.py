@@ -14,7 +14,7 @@ from rclpy.node import Node
 
 from lrm_nav.core.layers.dynamic import DynamicMapper
 from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, declare_cameras, placed_frames, publish_window
-from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg
+from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
 
 
@@ -62,14 +62,10 @@ class DynamicLayerNode(Node):
         self.get_logger().info(f"moving hazards from cameras {list(self.cameras)}")
 
     def _on_static(self, msg: OccupancyGrid) -> None:
-        if msg.header.frame_id != self.world_frame:
-            self.status.report("static map", ERROR, f"dropped a grid in frame '{msg.header.frame_id}', expected "
-                                                    f"world_frame '{self.world_frame}'")
-            return
         try:
-            self.mapper.set_static(*grid_from_msg(msg))
+            self.mapper.set_static(*grid_in_frame(msg, self.world_frame))
         except GridMessageError as err:
-            self.status.report("static map", ERROR, f"dropped a malformed grid: {err}")
+            self.status.report("static map", ERROR, drop_reason(err))
             return
         self.status.report("static map", OK, "static obstacles known")
 

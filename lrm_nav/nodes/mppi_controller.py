@@ -22,7 +22,7 @@ from std_msgs.msg import String
 from lrm_nav.core.mppi.controller import BLOCKED, REACHED, ControllerSettings, NavigationController
 from lrm_nav.core.mppi.optimizer import MPPISettings
 from lrm_nav.core.q500m import Footprint
-from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, quaternion_from_yaw
+from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, quaternion_from_yaw
 from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 
@@ -103,14 +103,10 @@ class MPPIControllerNode(Node):
 
     # Inputs -------------------------------------------------------------------------------------------
     def _grid(self, msg, key):
-        if msg.header.frame_id != self.world_frame:
-            self.status.report(key, ERROR, f"dropped a grid in frame '{msg.header.frame_id}', expected "
-                                           f"world_frame '{self.world_frame}'")
-            return None
         try:
-            return grid_from_msg(msg)
+            return grid_in_frame(msg, self.world_frame)
         except GridMessageError as err:
-            self.status.report(key, ERROR, f"dropped a malformed grid: {err}")
+            self.status.report(key, ERROR, drop_reason(err))
             return None
 
     def _on_fused(self, msg) -> None:

@@ -20,7 +20,7 @@ from rclpy.qos import qos_profile_sensor_data
 
 from lrm_nav.core.fused_map import LAYER_NAMES, PRECOMPUTED_LAYERS, FusionSettings, RiskFuser
 from lrm_nav.core.fusion import FUSION_METHODS, to_risk_percent
-from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, msg_from_grid
+from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, msg_from_grid
 from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 
@@ -83,14 +83,10 @@ class RiskFusionNode(Node):
 
     def _on_layer(self, name: str, msg: OccupancyGrid) -> None:
         key = f"layer {name}"
-        if msg.header.frame_id != self.world_frame:
-            self.status.report(key, ERROR, f"dropped grid in frame '{msg.header.frame_id}', "
-                                           f"expected world_frame '{self.world_frame}'")
-            return
         try:
-            risk, geometry = grid_from_msg(msg)
+            risk, geometry = grid_in_frame(msg, self.world_frame)
         except GridMessageError as err:
-            self.status.report(key, ERROR, f"dropped malformed grid: {err}")
+            self.status.report(key, ERROR, drop_reason(err))
             return
         now = self._now()
         self.fuser.update(name, risk, geometry, now)

@@ -82,3 +82,17 @@ def test_odometry_frame_and_values_are_checked():
     msg.pose.pose.position.y = math.nan
     with pytest.raises(PoseMessageError, match="NaN"):
         pose_from_odometry(msg, "map")
+
+
+def test_grid_in_frame_and_the_drop_line():
+    from lrm_nav.io.grid_msg import drop_reason, grid_in_frame
+
+    msg = make_msg()
+    assert grid_in_frame(msg, "map")[0].shape == (2, 2)
+    msg.header.frame_id = "odom"
+    with pytest.raises(GridMessageError) as err:
+        grid_in_frame(msg, "map")
+    assert drop_reason(err.value) == "dropped a grid in frame 'odom', expected world_frame 'map'"
+    with pytest.raises(GridMessageError) as err:
+        grid_in_frame(make_msg(data=[0]), "map")
+    assert drop_reason(err.value).startswith("dropped malformed grid: data has 1 cells")
