@@ -26,6 +26,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <!-- transformers, pymunk and rosbags have no rosdep key on every platform: pip, see README.md -->

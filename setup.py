@@ -15,7 +15,7 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,  # numba caches its compiled loops beside the modules
     maintainer="lrm_nav team",
     maintainer_email="lrm-nav@example.org",
     description="Layered risk mapping and risk-aware MPPI navigation for an autonomous powered wheelchair",

@@ -1,6 +1,6 @@
-"""Simulated RGB-D cameras: colour, depth and ADE20K segmentation rendered by vectorised ray casting.
+"""Simulated RGB-D cameras: colour, depth and ADE20K segmentation rendered by ray casting (compiled).
 
-Every pixel's ray is cast at once against the heightfield (marched in steps, then interpolated to the
+Every pixel's ray is cast against the heightfield (marched in steps, then interpolated to the
 crossing), the tents' wall boxes (slab test) and the people (vertical cylinders); the nearest hit gives
 depth along the optical axis, the class id and a colour. No hit within range is sky: no depth return.
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from lrm_nav.core.camera import R_BODY_OPTICAL, Intrinsics, Pose3
+from lrm_nav.core.compiled import jit
 from lrm_nav.sim.hospital import ADE, PERSON_HEIGHT, PERSON_RADIUS, TENT_HEIGHT, World
 
 # A colour per class (RGB), shaded by a little texture so images are not flat.
@@ -29,72 +30,102 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8) seen at time ``t``."""
     v, u = np.mgrid[0 : k.height, 0 : k.width]
     rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones(u.shape)], axis=-1).reshape(-1, 3)
-    d = rays @ optical_in_world.rotation.T  # world direction; its optical-z component is 1, so t = depth
-    o = optical_in_world.translation
+    d = np.ascontiguousarray(rays @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
+    o = np.asarray(optical_in_world.translation, dtype=np.float64)
+    grid, x0, y0, res = world.height_grid()
+    boxes = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
+    people = world.people_at(t).astype(np.float64)
+    people_base = world.height_at(people[:, 0], people[:, 1]).astype(np.float64) if len(people) else np.zeros(0)
     n = d.shape[0]
-    best_t = np.full(n, np.inf)
+    best_t = np.empty(n)
+    kind = np.empty(n, dtype=np.uint8)
+    _cast(o, d, grid, x0, y0, res, step, max_range, boxes, TENT_HEIGHT, people, people_base, PERSON_RADIUS,
+          PERSON_HEIGHT, best_t, kind)
+
+    found = kind != _SKY
     label = np.full(n, ADE["sky"], dtype=np.uint8)
-
-    # Ground: sample every ray at every step at once (in blocks of rays, to bound memory), take the first
-    # sample below the ground, and interpolate the crossing between it and the sample before.
-    ts = np.arange(0.0, max_range + step, step)
-    block = max(1, 400_000 // len(ts))
-    for lo in range(0, n, block):
-        db = d[lo : lo + block]
-        px = o[0] + ts[None, :] * db[:, 0:1]
-        py = o[1] + ts[None, :] * db[:, 1:2]
-        gap = o[2] + ts[None, :] * db[:, 2:3] - world.height_at(px, py)
-        below = gap <= 0.0
-        below[:, 0] = False  # the camera itself is above the ground
-        first = np.argmax(below, axis=1)
-        hit = below[np.arange(len(db)), first]
-        steps = first[hit]
-        rows = np.flatnonzero(hit)
-        before, after = gap[rows, steps - 1], gap[rows, steps]
-        frac = before / np.maximum(before - after, 1e-9)
-        best_t[lo + rows] = ts[steps - 1] + frac * step
-    hit_ground = np.isfinite(best_t)
-    if hit_ground.any():
-        p = o + best_t[hit_ground, None] * d[hit_ground]
-        label[hit_ground] = world.ground_class(p[:, 0], p[:, 1])
-
-    # Tent walls: boxes standing on the (flat) ground under the tents.
-    for x0, x1, y0, y1 in world.wall_boxes():
-        lo = np.array([x0, y0, -0.5])
-        hi = np.array([x1, y1, TENT_HEIGHT])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t1 = (lo - o) / d
-            t2 = (hi - o) / d
-        near = np.nanmax(np.minimum(t1, t2), axis=1)
-        far = np.nanmin(np.maximum(t1, t2), axis=1)
-        hit = (near <= far) & (near > 0) & (near < best_t)
-        best_t[hit] = near[hit]
-        label[hit] = ADE["tent"]
-
-    # People: vertical cylinders on the ground.
-    for px, py in world.people_at(t):
-        ox, oy = o[0] - px, o[1] - py
-        a = d[:, 0] ** 2 + d[:, 1] ** 2
-        b = 2 * (ox * d[:, 0] + oy * d[:, 1])
-        c = ox * ox + oy * oy - PERSON_RADIUS ** 2
-        disc = b * b - 4 * a * c
-        ok = (disc >= 0) & (a > 1e-12)
-        th = np.full(n, np.inf)
-        th[ok] = (-b[ok] - np.sqrt(disc[ok])) / (2 * a[ok])
-        base = world.height_at(np.array([px]), np.array([py]))[0]
-        z = o[2] + th * d[:, 2]
-        hit = ok & (th > 0) & (th < best_t) & (z >= base) & (z <= base + PERSON_HEIGHT)
-        best_t[hit] = th[hit]
-        label[hit] = ADE["person"]
-
-    found = np.isfinite(best_t) & (best_t <= max_range)
-    label[~found] = ADE["sky"]
+    label[kind == _TENT] = ADE["tent"]
+    label[kind == _PERSON] = ADE["person"]
+    ground = kind == _GROUND
+    if ground.any():
+        p = o + best_t[ground, None] * d[ground]
+        label[ground] = world.ground_class(p[:, 0], p[:, 1])
     depth = np.where(found, best_t, np.nan).astype(np.float32)
-    rgb = np.zeros((n, 3), dtype=np.float32)
-    for cls, color in COLORS.items():
-        rgb[label == cls] = color
+    rgb = _PALETTE[label]
     hit_xy = o[:2] + np.where(found, best_t, 0.0)[:, None] * d[:, :2]
     texture = 0.85 + 0.15 * np.sin(7.0 * hit_xy[:, 0]) * np.cos(5.0 * hit_xy[:, 1])
     rgb[found] *= texture[found, None]
     shape = (k.height, k.width)
     return depth.reshape(shape), label.reshape(shape), np.clip(rgb, 0, 255).astype(np.uint8).reshape(shape + (3,))
+
+
+_SKY, _GROUND, _TENT, _PERSON = 0, 1, 2, 3
+_PALETTE = np.zeros((256, 3), dtype=np.float32)
+for _cls, _color in COLORS.items():
+    _PALETTE[_cls] = _color
+
+
+@jit
+def _height(grid, x0, y0, res, x, y):
+    # Bilinear, clipped to the grid: World.height_at for one point.
+    rows, cols = grid.shape
+    u = min(max((x - x0) / res, 0.0), cols - 1.001)
+    v = min(max((y - y0) / res, 0.0), rows - 1.001)
+    c, r = int(u), int(v)
+    fu, fv = u - c, v - r
+    top = grid[r, c] * (1 - fu) + grid[r, c + 1] * fu
+    bottom = grid[r + 1, c] * (1 - fu) + grid[r + 1, c + 1] * fu
+    return top * (1 - fv) + bottom * fv
+
+
+@jit
+def _cast(o, d, grid, x0, y0, res, step, max_range, boxes, box_top, people, people_base, radius, height,
+          best_t, kind):
+    """Per ray: the nearest of the ground (marched every ``step``, interpolated to the crossing), the wall
+    boxes (slab test) and the people (vertical cylinders); no hit within ``max_range`` is sky."""
+    n_steps = int(max_range / step + 1.5)  # the samples 0, step, ... up to max_range + step
+    for i in range(d.shape[0]):
+        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
+        best = np.inf
+        what = _SKY
+        gap_before = o[2] - _height(grid, x0, y0, res, o[0], o[1])
+        for s in range(1, n_steps):
+            ts = s * step
+            gap = o[2] + ts * dz - _height(grid, x0, y0, res, o[0] + ts * dx, o[1] + ts * dy)
+            if gap <= 0.0:
+                best = (s - 1) * step + gap_before / max(gap_before - gap, 1e-9) * step
+                what = _GROUND
+                break
+            gap_before = gap
+        for b in range(boxes.shape[0]):
+            near, far = -np.inf, np.inf
+            lo = (boxes[b, 0], boxes[b, 2], -0.5)
+            hi = (boxes[b, 1], boxes[b, 3], box_top)
+            for axis in range(3):
+                da = d[i, axis]
+                if da == 0.0:
+                    if o[axis] < lo[axis] or o[axis] > hi[axis]:
+                        near, far = np.inf, -np.inf
+                    continue
+                t1, t2 = (lo[axis] - o[axis]) / da, (hi[axis] - o[axis]) / da
+                near = max(near, min(t1, t2))
+                far = min(far, max(t1, t2))
+            if near <= far and near > 0.0 and near < best:
+                best, what = near, _TENT
+        a = dx * dx + dy * dy
+        if a > 1e-12:
+            for p in range(people.shape[0]):
+                ox, oy = o[0] - people[p, 0], o[1] - people[p, 1]
+                b2 = 2.0 * (ox * dx + oy * dy)
+                c2 = ox * ox + oy * oy - radius * radius
+                disc = b2 * b2 - 4.0 * a * c2
+                if disc < 0.0:
+                    continue
+                th = (-b2 - np.sqrt(disc)) / (2.0 * a)
+                z = o[2] + th * dz
+                if th > 0.0 and th < best and z >= people_base[p] and z <= people_base[p] + height:
+                    best, what = th, _PERSON
+        if best > max_range:
+            what = _SKY
+        best_t[i] = best
+        kind[i] = what

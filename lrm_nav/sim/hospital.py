@@ -165,16 +165,21 @@ class World:
         h, gx, gy = self.ground(np.array([x]), np.array([y]))
         return float(h[0]), float(gx[0]), float(gy[0])
 
-    def height_at(self, x, y) -> np.ndarray:
-        """Ground height at points (x, y) from a 0.1 m grid of it, bilinear: fast, for the cameras."""
+    def height_grid(self):
+        """(heights float32 (rows, cols), x0, y0, resolution): the ground on a 0.1 m grid reaching 12 m
+        beyond the site (what the cameras can see), built once."""
         if getattr(self, "_height_grid", None) is None:
             xmin, ymin, xmax, ymax = self.extent
             pad, res = 12.0, 0.1  # cameras see up to 10 m beyond the site's edge
             gx = np.arange(xmin - pad, xmax + pad + res, res)
             gy = np.arange(ymin - pad, ymax + pad + res, res)
             X, Y = np.meshgrid(gx, gy)
-            self._height_grid = (self.ground(X, Y)[0].astype(np.float32), gx[0], gy[0], res)
-        grid, x0, y0, res = self._height_grid
+            self._height_grid = (self.ground(X, Y)[0].astype(np.float32), float(gx[0]), float(gy[0]), res)
+        return self._height_grid
+
+    def height_at(self, x, y) -> np.ndarray:
+        """Ground height at points (x, y) from the 0.1 m grid of it, bilinear: fast, for the cameras."""
+        grid, x0, y0, res = self.height_grid()
         u = np.clip((np.asarray(x) - x0) / res, 0, grid.shape[1] - 1.001)
         v = np.clip((np.asarray(y) - y0) / res, 0, grid.shape[0] - 1.001)
         c, r = u.astype(np.int64), v.astype(np.int64)

@@ -125,6 +125,8 @@ class NavigationController:
         self.route = plan_route(mu, geometry, position, self.goal[:2], self._half_width,
                                 self.settings.route_risk_weight, self.settings.unknown_risk, self._lethal)
         self._planned_at = now
+        # The route critic's distance field, once per route on the route's grid.
+        self.optimizer.route_field = None if self.route is None else RouteField(self.route, geometry)
 
     # Control ------------------------------------------------------------------------------------------
     def step(self, pose, velocity, now: float) -> Decision:
@@ -148,7 +150,6 @@ class NavigationController:
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
             return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
-        self.optimizer.route_field = RouteField(self.route, self.window[1])
         point, nearest = lookahead_point(self.route, pose[:2], lookahead)
         remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
         target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))

@@ -11,8 +11,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
+from scipy.ndimage import distance_transform_edt  # the route field
 
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.q500m import Footprint
 
@@ -57,117 +58,183 @@ class FootprintCostMap:
         self.lethal_fine = np.pad(np.repeat(np.repeat(lethal_cells, FINE, axis=0), FINE, axis=1), 1,
                                   constant_values=True).reshape(-1)
         if lethal_cells.any():
-            fine_lethal = np.repeat(np.repeat(lethal_cells, FINE, axis=0), FINE, axis=1)
-            # Distance from a fine cell's centre to the nearest lethal square, less what a point anywhere in
-            # that fine cell can gain (half a fine cell to the square's edge, half a diagonal inside the
-            # cell): a circle centred anywhere in an unblocked fine cell clears every lethal square.
-            dist = (distance_transform_edt(~fine_lethal) - 0.5 - math.sqrt(0.5)) * self.fine_resolution
-            # Blocked cells carry how deep a circle there would reach into the clearance (m), so that a
-            # chair already too close (the map changed under it) may back out but never go deeper.
-            blocked = dist < self.radius
-            fine_risk[blocked] = BLOCKED + (self.radius - dist[blocked])
+            _stamp_clearance(lethal_cells, FINE, np.float32(self.fine_resolution), np.float32(self.radius),
+                             fine_risk)
         # A border all round: a lookup clipped into it is off the known map, deeper than any clearance.
         self.table = np.pad(fine_risk, 1, constant_values=OFF_MAP).astype(np.float32).reshape(-1)
         self._stride = cols * FINE + 2
         self._max_u, self._max_v = cols * FINE + 1, rows * FINE + 1
         self._x0 = geometry.origin_x - self.fine_resolution
         self._y0 = geometry.origin_y - self.fine_resolution
+        self._outline = footprint_outline(footprint)
 
-    def _index(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        # u, v: fine-grid coordinates from the padded origin, clipped (in place) into the BLOCKED border
-        # when outside; the row and column are clipped apart, so an index can never wrap into another row.
-        np.clip(u, 0, self._max_u, out=u)
-        np.clip(v, 0, self._max_v, out=v)
-        index = v.astype(np.int32)
-        index *= np.int32(self._stride)
-        index += u.astype(np.int32)
-        return index
+    def _scaled(self, points: np.ndarray) -> np.ndarray:
+        return (np.asarray(points, dtype=np.float32) / np.float32(self.fine_resolution)).astype(np.float32)
 
-    def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Table values at world points (any shape); BLOCKED off the map."""
+    def _frame(self):
         inv = np.float32(1.0 / self.fine_resolution)
-        u = (np.asarray(x, np.float32) - np.float32(self._x0)) * inv
-        v = (np.asarray(y, np.float32) - np.float32(self._y0)) * inv
-        return self.table[self._index(u, v)]
+        return (np.float32(self._x0), np.float32(self._y0), inv, self._stride, np.float32(self._max_u),
+                np.float32(self._max_v))
 
-    def outline_hits(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, spacing: float = 0.05) -> np.ndarray:
-        """Per pose (any shape): how many points of the chair's real (unpadded) outline, sampled every
-        ``spacing`` m, lie in a lethal square or off the map. Exact at the fine grid; costlier than the
-        circles."""
-        fp = self.footprint
-        hl, hw = fp.length / 2.0, fp.width / 2.0
-        corners = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]]) + [fp.x_offset, 0.0]
-        pts = []
-        for a, b in zip(corners, np.roll(corners, -1, axis=0)):
-            n = max(2, int(np.ceil(np.hypot(*(b - a)) / spacing)))
-            pts.append(a + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b - a))
-        pts = np.vstack(pts).astype(np.float32)
-        inv = np.float32(1.0 / self.fine_resolution)
-        u0 = (x - np.float32(self._x0)) * inv
-        v0 = (y - np.float32(self._y0)) * inv
-        c, s = np.cos(yaw), np.sin(yaw)
-        hits = np.zeros(np.shape(x), dtype=np.int32)
-        for px, py in pts:
-            u = u0 + (px * c - py * s) * inv
-            v = v0 + (px * s + py * c) * inv
-            hits += np.take(self.lethal_fine, self._index(u, v))
-        return hits
+    def footprint_values(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, cos=None, sin=None) -> np.ndarray:
+        """Per pose (2-D arrays, e.g. (h, k)), the highest table value over the footprint's circles.
+        ``cos``/``sin`` of ``yaw`` may be passed when the caller has them (a rollout does)."""
+        x, y = _as_2d(x), _as_2d(y)
+        cos = _as_2d(np.cos(yaw) if cos is None else cos)
+        sin = _as_2d(np.sin(yaw) if sin is None else sin)
+        out = np.empty(x.shape, dtype=np.float32)
+        _circles_max(x, y, cos, sin, self._scaled(self.offsets), self.table, *self._frame(), out)
+        return out
 
-    def footprint_values(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-        """Per pose (any shape), the highest table value over the footprint's circles."""
-        inv = np.float32(1.0 / self.fine_resolution)
-        # Fine-grid coordinates of the pose, shared by all circles; each circle adds offset * heading.
-        u0 = (x - np.float32(self._x0)) * inv
-        v0 = (y - np.float32(self._y0)) * inv
-        c, s = np.cos(yaw), np.sin(yaw)
-        reach = float(np.max(np.abs(self.offsets))) * inv
-        # Usually every circle of every pose lies on the map: then no clipping is needed (an exact shortcut).
-        inside = (u0.min() - reach >= 0 and u0.max() + reach < self._max_u
-                  and v0.min() - reach >= 0 and v0.max() + reach < self._max_v)
-        u, v = np.empty_like(u0), np.empty_like(v0)
-        worst = None
-        for offset in self.offsets:
-            k = np.float32(offset) * inv
-            np.multiply(c, k, out=u)
-            u += u0
-            np.multiply(s, k, out=v)
-            v += v0
-            if inside:
-                index = v.astype(np.int32)
-                index *= np.int32(self._stride)
-                index += u.astype(np.int32)
-            else:
-                index = self._index(u, v)
-            value = np.take(self.table, index)
-            worst = value if worst is None else np.maximum(worst, value, out=worst)
-        return worst
+    def outline_hits(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, cos=None, sin=None,
+                     values=None) -> np.ndarray:
+        """Per pose (2-D arrays): how many points of the chair's real (unpadded) outline, sampled every
+        5 cm, lie in a lethal square or off the map. Exact at the fine grid; costlier than the circles.
+        ``values`` (the poses' ``footprint_values``) skips the poses whose circles are clear: the circles
+        cover the outline, so none of its points can be in a lethal square there."""
+        x, y = _as_2d(x), _as_2d(y)
+        cos = _as_2d(np.cos(yaw) if cos is None else cos)
+        sin = _as_2d(np.sin(yaw) if sin is None else sin)
+        values = np.full(x.shape, BLOCKED, np.float32) if values is None else _as_2d(values)
+        out = np.empty(x.shape, dtype=np.int32)
+        _outline_count(x, y, cos, sin, values, self._scaled(self._outline), self.lethal_fine, *self._frame(), out)
+        return out
+
+
+@jit
+def _stamp_clearance(lethal, fine, fine_resolution, radius, fine_risk):
+    """Marks in ``fine_risk`` the fine cells where a circle of ``radius`` centred anywhere in the cell could
+    touch a lethal cell's square: BLOCKED + how deep it would reach (m). Only lethal cells on the edge of a
+    lethal region are stamped (the nearest lethal point to any outside point lies on such a cell); the
+    inside of every lethal square is blocked at full depth."""
+    rows, cols = lethal.shape
+    half_diagonal = np.float32(np.sqrt(0.5))  # fine cells: the most a point in a cell is from its centre
+    reach = int(np.ceil(radius / fine_resolution + half_diagonal)) + 1
+    deepest = BLOCKED + radius + half_diagonal * fine_resolution
+    for r in range(rows):
+        for c in range(cols):
+            if not lethal[r, c]:
+                continue
+            fine_risk[r * fine : (r + 1) * fine, c * fine : (c + 1) * fine] = deepest
+            edge = False
+            for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+                rr, cc = r + dr, c + dc
+                if 0 <= rr < rows and 0 <= cc < cols and not lethal[rr, cc]:
+                    edge = True
+            if not edge:
+                continue
+            lo_u, hi_u, lo_v, hi_v = c * fine, (c + 1) * fine, r * fine, (r + 1) * fine
+            for v in range(max(0, lo_v - reach), min(rows * fine, hi_v + reach)):
+                dv = max(max(lo_v - (v + 0.5), (v + 0.5) - hi_v), 0.0)
+                for u in range(max(0, lo_u - reach), min(cols * fine, hi_u + reach)):
+                    du = max(max(lo_u - (u + 0.5), (u + 0.5) - hi_u), 0.0)
+                    distance = (np.sqrt(du * du + dv * dv) - half_diagonal) * fine_resolution
+                    if distance < radius:
+                        fine_risk[v, u] = max(fine_risk[v, u], BLOCKED + radius - distance)
+
+
+def _as_2d(a) -> np.ndarray:
+    a = np.asarray(a, dtype=np.float32)
+    return a.reshape(1, 1) if a.ndim == 0 else a
+
+
+@jit
+def _fine_index(u, v, stride, max_u, max_v):
+    # Fine-grid coordinates from the padded origin; outside (or NaN) clipped into the border, which is
+    # off the known map. Row and column are clipped apart, so an index can never wrap into another row.
+    if not u >= 0.0:
+        u = 0.0
+    elif u > max_u:
+        u = max_u
+    if not v >= 0.0:
+        v = 0.0
+    elif v > max_v:
+        v = max_v
+    return int(v) * stride + int(u)
+
+
+@jit
+def _circles_max(x, y, cos, sin, offsets, table, x0, y0, inv, stride, max_u, max_v, out):
+    rows, cols = x.shape
+    for i in range(rows):
+        for j in range(cols):
+            u0 = (x[i, j] - x0) * inv
+            v0 = (y[i, j] - y0) * inv
+            c, s = cos[i, j], sin[i, j]
+            worst = table[_fine_index(u0 + offsets[0] * c, v0 + offsets[0] * s, stride, max_u, max_v)]
+            for n in range(1, offsets.shape[0]):
+                value = table[_fine_index(u0 + offsets[n] * c, v0 + offsets[n] * s, stride, max_u, max_v)]
+                worst = max(worst, value)
+            out[i, j] = worst
+
+
+@jit
+def _outline_count(x, y, cos, sin, values, points, lethal, x0, y0, inv, stride, max_u, max_v, out):
+    rows, cols = x.shape
+    for i in range(rows):
+        for j in range(cols):
+            if values[i, j] < BLOCKED:
+                out[i, j] = 0
+                continue
+            u0 = (x[i, j] - x0) * inv
+            v0 = (y[i, j] - y0) * inv
+            c, s = cos[i, j], sin[i, j]
+            hits = 0
+            for n in range(points.shape[0]):
+                px, py = points[n, 0], points[n, 1]
+                if lethal[_fine_index(u0 + px * c - py * s, v0 + px * s + py * c, stride, max_u, max_v)]:
+                    hits += 1
+            out[i, j] = hits
 
 
 class RouteField:
-    """Distance (m) from each cell of the fused window to the global route, for the route critic."""
+    """Distance (m) from each cell of a grid to the global route, for the route critic. Built once per
+    route on the route's own grid (not per cycle on the moving window); 0 off that grid."""
 
     def __init__(self, route: np.ndarray, geometry: GridGeometry):
+        if geometry.origin_yaw != 0.0:
+            raise ValueError("the route grid must be axis-aligned")
         self.geometry = geometry
-        on_route = np.zeros(geometry.shape, dtype=bool)
+        route = np.asarray(route, dtype=np.float64).reshape(-1, 2)
         # Densify the polyline to half a cell, so every cell it crosses is marked.
-        pts = [route[:1]]
-        for a, b in zip(route[:-1], route[1:]):
-            n = max(1, int(np.ceil(np.hypot(*(b - a)) / (geometry.resolution / 2))))
-            pts.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
-        pts = np.vstack(pts)
+        seg = np.diff(route, axis=0)
+        n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / (geometry.resolution / 2))).astype(int)
+        which = np.repeat(np.arange(len(seg)), n)
+        frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + 1) / np.repeat(n, n)
+        pts = np.vstack([route[:1], route[which] + frac[:, None] * seg[which]])
         col, row = geometry.world_to_cell(pts[:, 0], pts[:, 1])
         inside = geometry.contains_cell(col, row)
+        on_route = np.zeros(geometry.shape, dtype=bool)
         on_route[row[inside], col[inside]] = True
         if on_route.any():
             dist = distance_transform_edt(~on_route) * geometry.resolution
-        else:  # the route lies outside the window: no guidance inside it
+        else:  # the route lies outside the grid: no guidance on it
             dist = np.zeros(geometry.shape)
-        self.table = np.append(dist.astype(np.float32).reshape(-1), np.float32(0.0))
+        self.table = dist.astype(np.float32)
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        from lrm_nav.core.camera import cell_index
+        """Distances at world points (2-D arrays); 0 off the grid."""
+        x, y = _as_2d(x), _as_2d(y)
+        g = self.geometry
+        out = np.empty(x.shape, dtype=np.float32)
+        _cell_values(self.table, np.float32(g.origin_x), np.float32(g.origin_y), np.float32(1.0 / g.resolution),
+                     x, y, np.float32(0.0), out)
+        return out
 
-        return self.table[cell_index(self.geometry, x, y)]
+
+@jit
+def _cell_values(table, x0, y0, inv, x, y, outside, out):
+    height, width = table.shape
+    rows, cols = x.shape
+    for i in range(rows):
+        for j in range(cols):
+            u = (x[i, j] - x0) * inv
+            v = (y[i, j] - y0) * inv
+            # The comparisons are false for NaN too: off the grid.
+            if u >= 0.0 and v >= 0.0 and u < width and v < height:
+                out[i, j] = table[int(v), int(u)]
+            else:
+                out[i, j] = outside
 
 
 @dataclass
@@ -177,6 +244,8 @@ class CriticData:
     x: np.ndarray  # (h, k) poses after each step, time-major
     y: np.ndarray
     yaw: np.ndarray
+    cos: np.ndarray  # (h, k) of yaw
+    sin: np.ndarray
     costmap: FootprintCostMap
     target: tuple  # (x, y): what the terminal terms aim at (a point on the route, or the goal)
     footprint_risk: np.ndarray | None = None  # (h, k), filled by RiskCritic
@@ -196,7 +265,7 @@ class RiskCritic:
     INTRUSION = np.float32(200.0)
 
     def score(self, data: CriticData) -> np.ndarray:
-        values = data.costmap.footprint_values(data.x, data.y, data.yaw)
+        values = data.costmap.footprint_values(data.x, data.y, data.yaw, data.cos, data.sin)
         deepest = values.max(axis=0)
         if data.start_depth < 0.0:
             data.collision = deepest >= BLOCKED
@@ -206,7 +275,7 @@ class RiskCritic:
             # out from a way in, so the real outline is tested exactly: no rollout may put more of it in
             # lethal cells than is there now (none, unless a new obstacle appeared on the chair), and it
             # pays to stay inside.
-            hits = data.costmap.outline_hits(data.x, data.y, data.yaw)
+            hits = data.costmap.outline_hits(data.x, data.y, data.yaw, data.cos, data.sin, values)
             data.collision = (hits > data.start_hits).any(axis=0) | (deepest >= OFF_MAP)
             extra = self.INTRUSION * np.maximum(values - BLOCKED, 0.0).sum(axis=0)
         data.footprint_risk = np.minimum(values, np.float32(1.0), out=values)
@@ -249,6 +318,17 @@ class RouteCritic:
         if data.route is None or self.weight == 0.0:
             return np.zeros(data.x.shape[1], dtype=np.float32)
         return np.float32(self.weight) * data.route.lookup(data.x, data.y).mean(axis=0)
+
+
+def footprint_outline(footprint: Footprint, spacing: float = 0.05) -> np.ndarray:
+    """(n, 2) points every ``spacing`` m along the chair's real (unpadded) outline, in base_link."""
+    hl, hw = footprint.length / 2.0, footprint.width / 2.0
+    corners = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]]) + [footprint.x_offset, 0.0]
+    pts = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        n = max(2, int(np.ceil(np.hypot(*(b - a)) / spacing)))
+        pts.append(a + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b - a))
+    return np.vstack(pts)
 
 
 def lethal_from_percent(lethal_cost: float) -> float:

@@ -1,59 +1,89 @@
-"""The unicycle motion model (v, w), rolled out for a whole batch of control sequences at once.
+"""The unicycle motion model (v, w) and its control limits, for a whole batch of sequences at once.
 
-Arrays are time-major, (h, k): step t of every sample is contiguous, so the cumulative sums over time
-that replace a step loop run along the fast axis.
+Arrays are time-major, (h, k): step t of every sample is contiguous. The two loops that must run in time
+order (the rate limit, the pose integration) are compiled and run across all k samples at each step.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-
-def cumsum_over_time(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Cumulative sum along axis 0 of a time-major (h, k) array.
-
-    A loop over the h steps, each adding one row of all k samples: three times faster than np.cumsum
-    along axis 0 here, which does not vectorise across the contiguous axis. No loop runs over samples.
-    """
-    if out is None:
-        out = np.array(a, copy=True)
-    elif out is not a:
-        out[...] = a
-    for t in range(1, out.shape[0]):
-        out[t] += out[t - 1]
-    return out
+from lrm_nav.core.compiled import jit
 
 
-def rollout(state, v: np.ndarray, w: np.ndarray, dt: float):
-    """Poses after steps 1..h of every sequence from ``state`` (x, y, yaw): x, y, yaw, each (h, k).
-
-    ``v``, ``w`` (h, k): speed (m/s) and yaw rate (rad/s). Each step turns and moves with the heading it
-    starts with (explicit Euler); headings and positions are cumulative sums, so no loop runs over steps
-    or samples.
-    """
-    x0, y0, yaw0 = (np.float32(s) for s in state)
-    dt = np.float32(dt)
-    turn = w * dt
-    yaw_after = cumsum_over_time(turn, out=turn.copy())
-    yaw_after += yaw0
-    yaw_before = yaw_after - turn
-    step = v * dt
-    x = cumsum_over_time(np.multiply(step, np.cos(yaw_before, out=turn), out=turn), out=turn)
-    x += x0
-    y = cumsum_over_time(np.multiply(step, np.sin(yaw_before, out=yaw_before), out=yaw_before), out=yaw_before)
-    y += y0
-    return x, y, yaw_after
+@jit
+def _rate_limit(u, start, low, high, max_step):
+    h, k = u.shape
+    raw_before = np.full(k, start, dtype=u.dtype)
+    level = np.full(k, start, dtype=u.dtype)
+    for t in range(h):  # step by step, each across all k samples (contiguous)
+        for j in range(k):
+            raw = u[t, j]
+            level[j] += min(max(raw - raw_before[j], -max_step), max_step)
+            raw_before[j] = raw
+            u[t, j] = min(max(level[j], low), high)
 
 
 def rate_limit(u: np.ndarray, start: float, low: float, high: float, max_step: float) -> np.ndarray:
-    """``u`` (h, k) made feasible: each step moves at most ``max_step`` from the previous one (the first from
-    ``start``), and every value lies in [low, high]. Clipping is 1-Lipschitz, so the box clip after the
-    rate limit keeps the rate limit.
-    """
-    steps = np.empty_like(u)
-    steps[0] = u[0] - np.float32(start)
-    np.subtract(u[1:], u[:-1], out=steps[1:])
-    np.clip(steps, -max_step, max_step, out=steps)
-    out = cumsum_over_time(steps, out=steps)
-    out += np.float32(start)
-    return np.clip(out, low, high, out=out)
+    """``u`` (h, k) made feasible in place and returned: its step-to-step changes (the first from
+    ``start``) clipped to ``max_step`` and summed, then every value clipped into [low, high]. Clipping is
+    1-Lipschitz, so the box clip keeps the rate limit. Summing clipped changes of the noisy sequence lets
+    the speed wander over its whole range within a horizon, which a limit that tracks each noisy value
+    does not (the chair then never explores crossing a costly band)."""
+    _rate_limit(u, np.float32(start), np.float32(low), np.float32(high), np.float32(max_step))
+    return u
+
+
+@jit
+def _integrate_yaw(yaw0, w, dt, yaw):
+    h, k = w.shape
+    for t in range(h):
+        for j in range(k):
+            yaw[t, j] = (yaw0 if t == 0 else yaw[t - 1, j]) + w[t, j] * dt
+
+
+@jit
+def _integrate_position(x0, y0, cos0, sin0, v, cos, sin, dt, x, y):
+    h, k = v.shape
+    for t in range(h):
+        for j in range(k):
+            step = v[t, j] * dt
+            if t == 0:
+                x[t, j] = x0 + step * cos0
+                y[t, j] = y0 + step * sin0
+            else:
+                x[t, j] = x[t - 1, j] + step * cos[t - 1, j]
+                y[t, j] = y[t - 1, j] + step * sin[t - 1, j]
+
+
+@dataclass
+class Rollout:
+    """Poses after steps 1..h of every sequence, each (h, k), with the heading's cosine and sine (the
+    footprint reads them too)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
+
+    def column(self, j: int) -> "Rollout":
+        return Rollout(*(np.ascontiguousarray(a[:, j : j + 1]) for a in (self.x, self.y, self.yaw, self.cos,
+                                                                          self.sin)))
+
+
+def rollout(state, v: np.ndarray, w: np.ndarray, dt: float) -> Rollout:
+    """Poses after steps 1..h of every sequence from ``state`` (x, y, yaw); ``v``, ``w`` (h, k): speed (m/s)
+    and yaw rate (rad/s). Each step turns and moves with the heading it starts with (explicit Euler)."""
+    x0, y0, yaw0 = (np.float32(s) for s in state)
+    dt = np.float32(dt)
+    v = np.ascontiguousarray(v, dtype=np.float32)
+    w = np.ascontiguousarray(w, dtype=np.float32)
+    yaw = np.empty_like(w)
+    _integrate_yaw(yaw0, w, dt, yaw)
+    cos, sin = np.cos(yaw), np.sin(yaw)  # numpy's vectorised trigonometry beats a compiled scalar loop
+    x, y = np.empty_like(v), np.empty_like(v)
+    _integrate_position(x0, y0, np.float32(np.cos(yaw0)), np.float32(np.sin(yaw0)), v, cos, sin, dt, x, y)
+    return Rollout(x, y, yaw, cos, sin)

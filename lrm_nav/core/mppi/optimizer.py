@@ -14,7 +14,7 @@ import numpy as np
 
 from lrm_nav.core.mppi.critics import (BLOCKED, OFF_MAP, CriticData, FootprintCostMap, HeadingCritic,
                                        RiskCritic, RouteCritic, TerminalDistanceCritic)
-from lrm_nav.core.mppi.models import rate_limit, rollout
+from lrm_nav.core.mppi.models import Rollout, rate_limit, rollout
 
 
 @dataclass
@@ -74,7 +74,7 @@ class MPPIOptimizer:
         self.nominal = np.zeros((settings.horizon, 2), dtype=np.float32)
         self.critics = [RiskCritic(settings.w_risk), TerminalDistanceCritic(settings.w_terminal),
                         HeadingCritic(settings.w_heading), RouteCritic(settings.w_route)]
-        self.route_field = None  # set by the controller each cycle
+        self.route_field = None  # set by the controller with each new route
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
             self._bank = self.rng.standard_normal((2, settings.horizon, settings.noise_bank + settings.samples),
@@ -119,9 +119,9 @@ class MPPIOptimizer:
     def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0,
               start_hits=0):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
-        x, y, yaw = rollout(state, v, w, self.settings.dt)
-        data = CriticData(x, y, yaw, costmap, target, start_depth=start_depth, start_hits=start_hits,
-                          route=self.route_field)
+        r = rollout(state, v, w, self.settings.dt)
+        data = CriticData(r.x, r.y, r.yaw, r.cos, r.sin, costmap, target, start_depth=start_depth,
+                          start_hits=start_hits, route=self.route_field)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
@@ -131,14 +131,15 @@ class MPPIOptimizer:
         """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y)."""
         s = self.settings
         v, w = self._sample(current)
-        here = float(costmap.footprint_values(*(np.array([[c]], np.float32) for c in state))[0, 0])
+        pose = Rollout(*(np.full((1, 1), c, np.float32) for c in (*state, np.cos(state[2]), np.sin(state[2]))))
+        here = float(costmap.footprint_values(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
         if here >= OFF_MAP:
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
         start_depth = here - float(BLOCKED) if here >= BLOCKED else -1.0
         start_hits = 0
         if start_depth >= 0.0:
-            start_hits = int(costmap.outline_hits(*(np.array([[c]], np.float32) for c in state))[0, 0])
+            start_hits = int(costmap.outline_hits(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
         costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits)
         free = ~collision
         if not free.any():
@@ -151,15 +152,15 @@ class MPPIOptimizer:
         # A convex combination of feasible sequences is feasible: the limits are convex.
         nv, nw = v @ weights, w @ weights
         # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
-        x, y, yaw = rollout(state, nv[:, None], nw[:, None], s.dt)
+        mean = rollout(state, nv[:, None], nw[:, None], s.dt)
         if start_depth >= 0.0:
-            hits = bool((costmap.outline_hits(x, y, yaw) > start_hits).any())
+            hits = bool((costmap.outline_hits(mean.x, mean.y, mean.yaw, mean.cos, mean.sin) > start_hits).any())
         else:
-            hits = costmap.footprint_values(x, y, yaw).max() >= BLOCKED
+            hits = costmap.footprint_values(mean.x, mean.y, mean.yaw, mean.cos, mean.sin).max() >= BLOCKED
         if hits:
             nv, nw = v[:, best], w[:, best]
-            x, y, yaw = data.x[:, best : best + 1], data.y[:, best : best + 1], data.yaw[:, best : best + 1]
-        plan = np.stack([x[:, 0], y[:, 0], yaw[:, 0]], axis=1)
+            mean = Rollout(data.x, data.y, data.yaw, data.cos, data.sin).column(best)
+        plan = np.stack([mean.x[:, 0], mean.y[:, 0], mean.yaw[:, 0]], axis=1)
         cost = float(costs[best])
         command = (float(nv[0]), float(nw[0]))
         # Warm start: the rest of the sequence, its last step repeated.
