@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.fusion import noisy_or
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.layers.slope import slope_tiers
@@ -189,17 +190,22 @@ class World:
         return top * (1 - fv) + bottom * fv
 
     def surface(self, x, y) -> np.ndarray:
-        """The surface kind index (into SURFACE_NAMES) at points (x, y)."""
+        """The surface kind index (into SURFACE_NAMES) at points (x, y): tent floors over patches over
+        walkways over plain ground."""
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        kind = np.full(x.shape, SURFACE_NAMES.index("ground"), dtype=np.int8)
-        for polygon in self.walkways:
-            kind[_in_polygon(polygon, x, y)] = SURFACE_NAMES.index("walkway")
-        for name, px, py, r in self.patches:
-            kind[(x - px) ** 2 + (y - py) ** 2 <= r * r] = SURFACE_NAMES.index(name)
-        for tent in self.tents:
-            kind[tent.contains(x, y)] = SURFACE_NAMES.index("floor")
-        return kind
+        if getattr(self, "_surface_shapes", None) is None:
+            polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in self.walkways]
+            starts = np.cumsum([0] + [len(p) for p in polygons])
+            vertices = np.vstack(polygons) if polygons else np.zeros((0, 2))
+            patches = np.array([[px, py, r, SURFACE_NAMES.index(name)] for name, px, py, r in self.patches],
+                               dtype=np.float64).reshape(-1, 4)
+            tents = np.array([[t.center[0], t.center[1], t.size[0] / 2.0, t.size[1] / 2.0] for t in self.tents],
+                             dtype=np.float64).reshape(-1, 4)
+            self._surface_shapes = (vertices, starts, patches, tents)
+        kind = np.empty(x.size, dtype=np.int8)
+        _surface_kinds(x.reshape(-1), y.reshape(-1), *self._surface_shapes, kind)
+        return kind.reshape(x.shape)
 
     def ground_class(self, x, y) -> np.ndarray:
         """ADE20K class id of the ground at points (x, y)."""
@@ -303,10 +309,33 @@ def surface_costs(cost_table=None) -> np.ndarray:
     return np.array([float(cost_table[int(i)] or 0.0) for i in SURFACE_ADE], dtype=np.float32)
 
 
-def _in_polygon(polygon, x, y):
-    from lrm_nav.sim.scenario import point_in_polygon
+_GROUND, _WALKWAY, _FLOOR = (SURFACE_NAMES.index(n) for n in ("ground", "walkway", "floor"))
 
-    return point_in_polygon(np.asarray(polygon), x, y)
+
+@jit
+def _surface_kinds(x, y, vertices, starts, patches, tents, kind):
+    for i in range(x.shape[0]):
+        px, py = x[i], y[i]
+        k = _GROUND
+        for p in range(starts.shape[0] - 1):
+            inside = False  # even-odd rule over the polygon's edges
+            first, last = starts[p], starts[p + 1]
+            for e in range(first, last):
+                x1, y1 = vertices[e, 0], vertices[e, 1]
+                n = e + 1 if e + 1 < last else first
+                x2, y2 = vertices[n, 0], vertices[n, 1]
+                if (y1 > py) != (y2 > py) and px < x1 + (py - y1) * (x2 - x1) / (y2 - y1):
+                    inside = not inside
+            if inside:
+                k = _WALKWAY
+        for p in range(patches.shape[0]):
+            dx, dy, r = px - patches[p, 0], py - patches[p, 1], patches[p, 2]
+            if dx * dx + dy * dy <= r * r:
+                k = int(patches[p, 3])
+        for t in range(tents.shape[0]):
+            if abs(px - tents[t, 0]) <= tents[t, 2] and abs(py - tents[t, 1]) <= tents[t, 3]:
+                k = _FLOOR
+        kind[i] = k
 
 
 def _walkway_polygons(layout) -> list:

@@ -1,4 +1,4 @@
-"""The global route to the goal (beyond the paper): Dijkstra over a risk grid, risk as cost.
+"""The global route to the goal (beyond the paper): A* over a risk grid, risk as cost.
 
 Goals in a field hospital lie behind tents, beyond the 10 m window and the 4 s horizon, so MPPI tracks a
 route: the latched precomputed layers with the newest fused window pasted over them, lethal cells blocked
@@ -7,16 +7,13 @@ with the chair's half-width inflated, unknown ground passable, and each metre co
 
 from __future__ import annotations
 
-import math
+import heapq
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import GridGeometry
-
-_NEIGHBOURS = [(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
 def blocked_cells(mu: np.ndarray, resolution: float, half_width: float, lethal: float = 1.0) -> np.ndarray:
@@ -44,25 +41,11 @@ def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: 
     goal_cell = _nearest_free(geometry, free, goal)
     if start_cell is None or goal_cell is None:
         return None
-    index = np.arange(rows * cols).reshape(rows, cols)
-    src, dst, weight = [], [], []
-    for dr, dc in _NEIGHBOURS:
-        # Cells (r, c) with a neighbour (r + dr, c + dc) inside the grid.
-        r0, r1 = max(0, -dr), rows - max(0, dr)
-        c0, c1 = max(0, -dc), cols - max(0, dc)
-        a = (slice(r0, r1), slice(c0, c1))
-        b = (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
-        ok = free[a] & free[b]
-        step = geometry.resolution * math.hypot(dr, dc)
-        src.append(index[a][ok])
-        dst.append(index[b][ok])
-        weight.append(step * (1.0 + risk_weight * 0.5 * (risk[a][ok] + risk[b][ok])))
-    graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))),
-                       shape=(rows * cols, rows * cols))
     start_index = start_cell[0] * cols + start_cell[1]
     goal_index = goal_cell[0] * cols + goal_cell[1]
-    dist, pred = dijkstra(graph, directed=True, indices=start_index, return_predecessors=True)
-    if not np.isfinite(dist[goal_index]):
+    pred = np.full(rows * cols, -1, dtype=np.int64)
+    if not np.isfinite(_grid_astar(free, risk, geometry.resolution, float(risk_weight), start_index, goal_index,
+                                   pred)):
         return None
     path = [goal_index]
     while path[-1] != start_index:
@@ -70,6 +53,45 @@ def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: 
     cells = np.array(path[::-1])
     x, y = geometry.cell_to_world(cells % cols, cells // cols)
     return np.stack([x, y], axis=1)
+
+
+@jit
+def _grid_astar(free, risk, resolution, risk_weight, start, goal, pred):
+    """A* over the 8-connected free cells from ``start`` until ``goal`` is settled (flat indices); a step
+    between cells a and b costs its length * (1 + risk_weight * (mu_a + mu_b) / 2), so the octile distance
+    (every metre costs at least 1) is a consistent heuristic and the path is the cheapest, as Dijkstra's.
+    Fills ``pred`` and returns the goal's cost (inf when unreachable)."""
+    rows, cols = free.shape
+    goal_r, goal_c = goal // cols, goal % cols
+    dist = np.full(rows * cols, np.inf)
+    done = np.zeros(rows * cols, dtype=np.bool_)
+    dist[start] = 0.0
+    heap = [(0.0, start)]
+    diagonal = resolution * np.sqrt(2.0)
+    while len(heap) > 0:
+        _, cell = heapq.heappop(heap)
+        if done[cell]:
+            continue
+        done[cell] = True
+        if cell == goal:
+            break
+        d = dist[cell]
+        r, c = cell // cols, cell % cols
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr, cc = r + dr, c + dc
+                if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols or not free[rr, cc]:
+                    continue
+                step = diagonal if dr != 0 and dc != 0 else resolution
+                nd = d + step * (1.0 + risk_weight * 0.5 * (risk[r, c] + risk[rr, cc]))
+                other = rr * cols + cc
+                if nd < dist[other]:
+                    dist[other] = nd
+                    pred[other] = cell
+                    du, dv = abs(cc - goal_c), abs(rr - goal_r)
+                    heuristic = (max(du, dv) - min(du, dv)) * resolution + min(du, dv) * diagonal
+                    heapq.heappush(heap, (nd + heuristic, other))
+    return dist[goal]
 
 
 def _nearest_free(geometry: GridGeometry, free: np.ndarray, point):

@@ -1,0 +1,66 @@
+"""The global route: the cheapest path, checked against scipy's Dijkstra on the same graph."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.mppi.route import blocked_cells, plan_route
+
+RISK_WEIGHT = 10.0
+
+
+def _step_cost(mu, a, b, resolution):
+    (ra, ca), (rb, cb) = a, b
+    return resolution * math.hypot(ra - rb, ca - cb) * (1 + RISK_WEIGHT * 0.5 * (mu[ra, ca] + mu[rb, cb]))
+
+
+def _reference_cost(mu, free, start, goal, resolution):
+    rows, cols = mu.shape
+    src, dst, weight = [], [], []
+    for r in range(rows):
+        for c in range(cols):
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    rr, cc = r + dr, c + dc
+                    if (dr or dc) and 0 <= rr < rows and 0 <= cc < cols and free[r, c] and free[rr, cc]:
+                        src.append(r * cols + c)
+                        dst.append(rr * cols + cc)
+                        weight.append(_step_cost(mu, (r, c), (rr, cc), resolution))
+    graph = csr_matrix((weight, (src, dst)), shape=(rows * cols, rows * cols))
+    return dijkstra(graph, indices=start[0] * cols + start[1])[goal[0] * cols + goal[1]]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_route_is_the_cheapest_path_on_the_grid(seed):
+    rng = np.random.default_rng(seed)
+    geometry = GridGeometry(0.3, 40, 30, 0.0, 0.0)
+    mu = rng.uniform(0.0, 0.8, size=geometry.shape).astype(np.float32)
+    mu[5:25, 12:14] = 1.0  # a wall with a way round either end
+    mu[rng.random(geometry.shape) < 0.03] = 1.0
+    start, goal = (15, 3), (14, 36)  # (row, col), both free of the inflation below
+    mu[13:18, 1:6] = 0.0
+    mu[12:17, 34:39] = 0.0
+    half_width = 0.3
+    route = plan_route(mu, geometry, geometry.cell_to_world(start[1], start[0]),
+                       geometry.cell_to_world(goal[1], goal[0]), half_width, RISK_WEIGHT)
+    assert route is not None
+    col, row = geometry.world_to_cell(route[:, 0], route[:, 1])
+    cells = list(zip(row, col))
+    assert cells[0] == start and cells[-1] == goal
+    free = ~blocked_cells(mu, geometry.resolution, half_width)
+    assert all(free[r, c] for r, c in cells)
+    steps = list(zip(cells[:-1], cells[1:]))
+    assert all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 for a, b in steps)  # 8-connected moves
+    cost = sum(_step_cost(mu, a, b, geometry.resolution) for a, b in steps)
+    assert cost == pytest.approx(_reference_cost(mu, free, start, goal, geometry.resolution), rel=1e-6)  # mu is float32
+
+
+def test_no_route_when_the_goal_is_walled_off():
+    geometry = GridGeometry(0.3, 30, 30, 0.0, 0.0)
+    mu = np.zeros(geometry.shape, np.float32)
+    mu[:, 15] = 1.0
+    assert plan_route(mu, geometry, (1.0, 4.5), (8.0, 4.5), 0.3) is None
