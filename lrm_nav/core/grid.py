@@ -121,6 +121,18 @@ def sample(data: np.ndarray, geometry: GridGeometry, x, y, outside=np.nan) -> np
     return out
 
 
+def _cell_shift(src: GridGeometry, dst: GridGeometry):
+    """(columns, rows) from src's origin to dst's when both are axis-aligned on one lattice; else None."""
+    if src.origin_yaw != 0.0 or dst.origin_yaw != 0.0 or not math.isclose(src.resolution, dst.resolution,
+                                                                           rel_tol=1e-9):
+        return None
+    dc = (dst.origin_x - src.origin_x) / src.resolution
+    dr = (dst.origin_y - src.origin_y) / src.resolution
+    if abs(dc - round(dc)) > 1e-4 or abs(dr - round(dr)) > 1e-4:
+        return None
+    return int(round(dc)), int(round(dr))
+
+
 def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarray:
     """Resample a float risk grid (NaN unknown) from ``src`` onto ``dst``; cells off the source are NaN.
 
@@ -133,6 +145,16 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
         raise ValueError(f"data shape {data.shape} does not match the grid geometry {src.shape}")
     if src.same_lattice(dst):
         return np.array(data, dtype=np.float32, copy=True)
+    shift = _cell_shift(src, dst)
+    if shift is not None:
+        # The same lattice, shifted by whole cells (rolling windows over a site map): a slice copy.
+        dc, dr = shift
+        out = np.full(dst.shape, np.nan, dtype=np.float32)
+        r0, r1 = max(0, -dr), min(dst.height, src.height - dr)
+        c0, c1 = max(0, -dc), min(dst.width, src.width - dc)
+        if r0 < r1 and c0 < c1:
+            out[r0:r1, c0:c1] = data[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+        return out
     k = max(1, int(math.ceil(dst.resolution / src.resolution - 1e-6)))
     # Sub-sample offsets inside a destination cell, in cells: (i + 0.5) / k - 0.5 around the centre.
     offsets = (np.arange(k) + 0.5) / k - 0.5

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import sys
 from pathlib import Path
+
+import yaml
 
 
 def config_path(name: str) -> Path:
@@ -24,3 +28,13 @@ def config_path(name: str) -> Path:
         if path.is_file():
             return path
     return candidates[-1]
+
+
+def read_config(name: str):
+    """``config/<name>`` parsed as YAML (a fresh copy each call; parsed once per process)."""
+    return copy.deepcopy(_parsed(config_path(name)))
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(path: Path):
+    return yaml.load(path.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))

@@ -7,6 +7,8 @@ depth along the optical axis, the class id and a colour. No hit within range is 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from lrm_nav.core.camera import R_BODY_OPTICAL, Intrinsics, Pose3
@@ -28,9 +30,7 @@ def camera_pose(base_in_world: Pose3, mount: Pose3) -> Pose3:
 def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_range: float = 10.0,
            step: float = 0.2):
     """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8) seen at time ``t``."""
-    v, u = np.mgrid[0 : k.height, 0 : k.width]
-    rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones(u.shape)], axis=-1).reshape(-1, 3)
-    d = np.ascontiguousarray(rays @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
+    d = np.ascontiguousarray(_pixel_rays(k) @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
     o = np.asarray(optical_in_world.translation, dtype=np.float64)
     grid, x0, y0, res = world.height_grid()
     boxes = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
@@ -57,6 +57,13 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     rgb[found] *= texture[found, None]
     shape = (k.height, k.width)
     return depth.reshape(shape), label.reshape(shape), np.clip(rgb, 0, 255).astype(np.uint8).reshape(shape + (3,))
+
+
+@functools.lru_cache(maxsize=8)
+def _pixel_rays(k: Intrinsics) -> np.ndarray:
+    """(n, 3) each pixel's ray in the optical frame, scaled to z = 1."""
+    v, u = np.mgrid[0 : k.height, 0 : k.width]
+    return np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones(u.shape)], axis=-1).reshape(-1, 3)
 
 
 _SKY, _GROUND, _TENT, _PERSON = 0, 1, 2, 3

@@ -46,9 +46,9 @@ DEM_ORIGIN = (500000.0, 100000.0)
 
 
 def load_layout(path=None) -> dict:
-    from lrm_nav.io.paths import config_path
+    from lrm_nav.io.paths import read_config
 
-    return yaml.safe_load(Path(path or config_path("field_hospital.yaml")).read_text())
+    return yaml.safe_load(Path(path).read_text()) if path else read_config("field_hospital.yaml")
 
 
 @dataclass
@@ -302,9 +302,9 @@ SURFACE_ADE = np.array([ADE[SURFACES[n][0]] for n in SURFACE_NAMES], dtype=np.ui
 def surface_costs(cost_table=None) -> np.ndarray:
     """Traversability cost 0..100 of each surface kind, from the ADE20K cost table."""
     if cost_table is None:
-        from lrm_nav.io.paths import config_path
+        from lrm_nav.io.paths import read_config
 
-        classes = yaml.safe_load(config_path("ade20k_costs.yaml").read_text())["classes"]
+        classes = read_config("ade20k_costs.yaml")["classes"]
         cost_table = {int(k): v[1] for k, v in classes.items()}
     return np.array([float(cost_table[int(i)] or 0.0) for i in SURFACE_ADE], dtype=np.float32)
 

@@ -90,11 +90,9 @@ def make_trials(runs: int, densities, seed: int = 0) -> list[Trial]:
 
 
 def _cost_table() -> CostTable:
-    import yaml
+    from lrm_nav.io.paths import read_config
 
-    from lrm_nav.io.paths import config_path
-
-    classes = yaml.safe_load(config_path("ade20k_costs.yaml").read_text())["classes"]
+    classes = read_config("ade20k_costs.yaml")["classes"]
     return CostTable.from_mapping(classes)
 
 

@@ -110,3 +110,13 @@ def test_bad_geometry_is_rejected():
         GridGeometry(-0.3, 1, 1)
     with pytest.raises(ValueError, match="shape"):
         resample(np.zeros((2, 2)), GridGeometry(1.0, 3, 2), GridGeometry(1.0, 3, 2))
+
+
+@pytest.mark.parametrize("shift", [(0, 0), (3, -2), (-5, 4), (18, 1), (40, 40)])
+def test_resample_whole_cell_shift_matches_sampling_at_cell_centres(shift):
+    src = GridGeometry(0.3, 20, 15, -3.0, 1.5)
+    data = np.random.default_rng(0).random((15, 20)).astype(np.float32)
+    data[2, 3] = np.nan
+    dst = GridGeometry(0.3, 12, 9, -3.0 + 0.3 * shift[0], 1.5 + 0.3 * shift[1])
+    x, y = dst.cell_centers()
+    np.testing.assert_array_equal(resample(data, src, dst), sample(data, src, x, y))

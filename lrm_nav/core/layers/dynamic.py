@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3, cell_index
+from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.layers.rolling import RollingGrid
 
@@ -36,6 +37,28 @@ def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
                 src = mask[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
                 out[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
     return out
+
+
+@jit
+def _see_through(cx, cy, cam_height, rx, ry, ray_heights, step, max_range, z_max, x0, y0, resolution, seen):
+    """Marks in ``seen`` the cells that rays from the camera at (cx, cy) pass on their way to their returns
+    (rx, ry, at ray_heights), sampled every ``step`` m of ground track and stopping one cell short; a
+    sample where the ray is above ``z_max`` proves nothing about the cell."""
+    rows, cols = seen.shape
+    n_steps = int(math.ceil(max_range / step))
+    for i in range(rx.shape[0]):
+        dist = math.hypot(rx[i] - cx, ry[i] - cy)
+        for n in range(n_steps):
+            t = (n + 0.5) * step
+            if t >= dist - resolution:
+                break
+            along = t / max(dist, 1e-6)
+            if cam_height + along * (ray_heights[i] - cam_height) > z_max:
+                continue
+            u = (cx + along * (rx[i] - cx) - x0) / resolution
+            v = (cy + along * (ry[i] - cy) - y0) / resolution
+            if u >= 0.0 and v >= 0.0 and u < cols and v < rows:
+                seen[int(v), int(u)] = True
 
 
 class DynamicMapper:
@@ -84,20 +107,11 @@ class DynamicMapper:
         cam_height = camera.mount.translation[2]
         stride = max(1, proj.x.size // self.max_rays)
         rx, ry, ray_heights = proj.x[::stride], proj.y[::stride], proj.height[::stride]
-        dist = np.hypot(rx - cx, ry - cy)
-        step = window.resolution / 2.0
-        n_steps = int(math.ceil(self.max_range / step))
-        t = ((np.arange(n_steps) + 0.5) * step).astype(np.float32)  # metres along each ray's ground track
-        along = t[None, :] / np.maximum(dist[:, None], np.float32(1e-6))
-        usable = t[None, :] < dist[:, None] - np.float32(window.resolution)
-        # The ray's height where it passes: above the clearance band it proves nothing about the cell.
-        usable &= cam_height + along * (ray_heights[:, None] - cam_height) <= self.z_max
-        sx = cx + along * (rx[:, None] - cx)
-        sy = cy + along * (ry[:, None] - cy)
-        free_cells = cell_index(window, sx[usable], sy[usable])
-        seen_free = np.zeros(window.width * window.height, dtype=bool)
-        seen_free[free_cells[free_cells >= 0]] = True
-        seen_free = seen_free.reshape(window.shape) & ~detected
+        seen_free = np.zeros(window.shape, dtype=bool)
+        _see_through(cx, cy, cam_height, np.ascontiguousarray(rx, np.float64), np.ascontiguousarray(ry, np.float64),
+                     np.ascontiguousarray(ray_heights, np.float64), window.resolution / 2.0, self.max_range,
+                     self.z_max, window.origin_x, window.origin_y, window.resolution, seen_free)
+        seen_free &= ~detected
         self.hits.set(detected, LETHAL, now)
         self.free.set(seen_free, 0.0, now)
         return int(detected.sum())
