@@ -28,7 +28,7 @@ from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
 from lrm_nav.sim.cameras import camera_pose, render
 from lrm_nav.sim.chair import SimulatedChair, ground_quaternion
-from lrm_nav.sim.hospital import PERSON_RADIUS, generate_world, load_layout
+from lrm_nav.sim.hospital import PERSON_RADIUS, Crowd, generate_world, load_layout
 from lrm_nav.sim.metrics import clearance
 
 
@@ -55,6 +55,7 @@ class FieldSimNode(Node):
         self.status = StatusReporter(self)
         try:
             self.world = generate_world(int(p("seed")), float(p("rho")), load_layout(p("layout") or None))
+            self.crowd = Crowd(self.world.people)
             pose = list(p("initial_pose"))
             if len(pose) != 3:
                 raise ValueError(f"initial_pose must be [x, y, yaw], got {pose}")
@@ -105,8 +106,7 @@ class FieldSimNode(Node):
 
     def _on_physics(self) -> None:
         now = self._now()
-        t = now - self.t0
-        people = self.world.people_at(t + self.dt)
+        people = self.crowd.advance(self.dt, self.chair.pose[:2])
         self.chair.set_people(people, PERSON_RADIUS, self.dt)
         self.chair.step(*self.gate.wheels(now, self.dt), self.dt)
         x, y, yaw = self.chair.pose
@@ -135,7 +135,7 @@ class FieldSimNode(Node):
         stamp = odom.header.stamp
         for ns, camera in self.cameras.items():
             depth, labels, rgb = render(self.world, camera_pose(base, camera.mount), self.intrinsics, t,
-                                        self.max_range)
+                                        self.max_range, people=self.crowd.positions())
             color_pub, depth_pub, label_pub, info_pub = self.camera_pubs[ns]
             frame = f"{ns.strip('/')}_color_optical_frame"
             info_pub.publish(camera_info_msg(self.intrinsics, frame, stamp))
@@ -146,7 +146,7 @@ class FieldSimNode(Node):
         people = PoseArray()
         people.header.frame_id = self.world_frame
         people.header.stamp = stamp
-        for x, y in self.world.people_at(t):
+        for x, y in self.crowd.positions():
             pose = Pose()
             pose.position.x, pose.position.y = float(x), float(y)
             pose.orientation.w = 1.0

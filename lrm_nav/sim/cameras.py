@@ -28,13 +28,14 @@ def camera_pose(base_in_world: Pose3, mount: Pose3) -> Pose3:
 
 
 def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_range: float = 10.0,
-           step: float = 0.2):
-    """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8) seen at time ``t``."""
+           step: float = 0.2, people=None):
+    """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8) seen at time ``t``, with the
+    people at ``people`` (n, 2), or where their routes put them at ``t``."""
     d = np.ascontiguousarray(_pixel_rays(k) @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
     o = np.asarray(optical_in_world.translation, dtype=np.float64)
     grid, x0, y0, res = world.height_grid()
     boxes = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
-    people = world.people_at(t).astype(np.float64)
+    people = np.asarray(world.people_at(t) if people is None else people, dtype=np.float64).reshape(-1, 2)
     people_base = world.height_at(people[:, 0], people[:, 1]).astype(np.float64) if len(people) else np.zeros(0)
     n = d.shape[0]
     best_t = np.empty(n)

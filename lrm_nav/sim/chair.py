@@ -18,6 +18,7 @@ from lrm_nav.sim.scenario import Scenario
 GRAVITY = 9.81
 CHAIR = 1
 OBSTACLE = 2
+PERSON = 3
 
 
 class SimulatedChair:
@@ -52,9 +53,11 @@ class SimulatedChair:
             obstacle.friction = 0.5
             self.space.add(obstacle)
         self.people: list = []  # kinematic bodies moved by the world
-        self.contacts = 0
-        self.in_contact = 0
-        self.space.on_collision(CHAIR, OBSTACLE, begin=self._on_begin, separate=self._on_separate)
+        # Contact events, one per touch however many shapes or steps it lasts: with structures and people.
+        self.contacts_by = {"structure": 0, "person": 0}
+        self._touching = {"structure": 0, "person": 0}
+        for kind, other in (("structure", OBSTACLE), ("person", PERSON)):
+            self.space.on_collision(CHAIR, other, begin=self._on_begin, separate=self._on_separate, data={"kind": kind})
         self.v = 0.0  # forward ground speed, m/s
         self.v_lat = 0.0  # sideways slide, m/s (left positive)
         self.w = 0.0
@@ -65,20 +68,27 @@ class SimulatedChair:
             body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             body.position = tuple(positions[len(self.people)])
             shape = pymunk.Circle(body, radius)
-            shape.collision_type = OBSTACLE
+            shape.collision_type = PERSON
             self.space.add(body, shape)
             self.people.append(body)
         for body, (x, y) in zip(self.people, positions):
             px, py = body.position
             body.velocity = ((x - px) / dt, (y - py) / dt)
 
+    @property
+    def contacts(self) -> int:
+        """Contact events with anything."""
+        return sum(self.contacts_by.values())
+
     def _on_begin(self, arbiter, space, data):
-        if self.in_contact == 0:
-            self.contacts += 1  # one contact event per touch, however many shapes or steps it lasts
-        self.in_contact += 1
+        kind = data["kind"]
+        if self._touching[kind] == 0:
+            self.contacts_by[kind] += 1
+        self._touching[kind] += 1
 
     def _on_separate(self, arbiter, space, data):
-        self.in_contact = max(0, self.in_contact - 1)
+        kind = data["kind"]
+        self._touching[kind] = max(0, self._touching[kind] - 1)
 
     @property
     def pose(self) -> tuple[float, float, float]:

@@ -113,6 +113,32 @@ class Person:
         return float(p[0]), float(p[1])
 
 
+class Crowd:
+    """The world's people on their routes, each with its own clock that stops while the chair is in its way
+    (its centre within ``yield_distance`` m ahead of the person): people in a field hospital give way to a
+    wheelchair rather than walk into it. A chair that drives into a person who waits is still a contact."""
+
+    def __init__(self, people: list, yield_distance: float = 1.5):
+        self.people = list(people)
+        self.yield_distance = yield_distance
+        self.clock = np.zeros(len(self.people))
+
+    def positions(self) -> np.ndarray:
+        return np.array([p.position(c) for p, c in zip(self.people, self.clock)]).reshape(-1, 2)
+
+    def advance(self, dt: float, chair_xy) -> np.ndarray:
+        """Step every clock by ``dt`` unless the chair at ``chair_xy`` is in that person's way; returns the
+        new positions."""
+        for i, person in enumerate(self.people):
+            here = np.array(person.position(self.clock[i]))
+            heading = np.array(person.position(self.clock[i] + 0.5)) - here
+            to_chair = np.asarray(chair_xy, dtype=float) - here
+            in_way = np.hypot(*to_chair) < self.yield_distance and float(heading @ to_chair) > 0.0
+            if not in_way:
+                self.clock[i] += dt
+        return self.positions()
+
+
 @dataclass
 class World:
     layout: dict

@@ -28,7 +28,7 @@ from lrm_nav.core.mppi.route import plan_route
 from lrm_nav.core.q500m import CommandGate, Envelope, Footprint
 from lrm_nav.sim.cameras import camera_pose, render
 from lrm_nav.sim.chair import SimulatedChair, ground_quaternion
-from lrm_nav.sim.hospital import PERSON_RADIUS, World, generate_world
+from lrm_nav.sim.hospital import PERSON_RADIUS, Crowd, World, generate_world
 from lrm_nav.sim.metrics import clearance
 
 PROFILES = ("intake", "transfer", "egress")
@@ -96,6 +96,14 @@ def _cost_table() -> CostTable:
     return CostTable.from_mapping(classes)
 
 
+def site_grid(world: World) -> GridGeometry:
+    """The site's grid, on the rolling windows' lattice (origin a multiple of the resolution), so that
+    fusing a site layer into a window is a slice copy."""
+    xmin, ymin, xmax, ymax = world.extent
+    x0, y0 = math.floor(xmin / RESOLUTION) * RESOLUTION, math.floor(ymin / RESOLUTION) * RESOLUTION
+    return GridGeometry.covering(x0, y0, xmax, ymax, RESOLUTION)
+
+
 def precomputed_layers(world: World, site: GridGeometry):
     """The slope layer (Horn slope of the world's 0.5 m DEM, tiers) and the static layer (its structure
     cloud in the clearance band, keep-outs lethal), on the site grid: what slope_layer and static_layer
@@ -126,7 +134,7 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
     """Drive one trial with ``method``; returns its record (metrics, and the path if asked)."""
     settings = settings or RunSettings()
     world = generate_world(trial.world_seed, trial.rho)
-    site = GridGeometry.covering(*world.extent, RESOLUTION)
+    site = site_grid(world)
     slope, static = precomputed_layers(world, site)
     truth = world.true_risk(site)
     optimal = shortest_path_length(world, site, static, trial.start, trial.goal)
@@ -152,6 +160,7 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
     dt = settings.control_period
     physics_dt = dt / settings.physics_steps
     boxes = world.wall_boxes()
+    crowd = Crowd(world.people)
     t, next_frame = 0.0, 0.0
     path = [trial.start[:2]]
     least_clearance = math.inf
@@ -164,7 +173,8 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
         base = Pose3(rotation_quaternion(*q), np.array([x, y, z]))
         if t >= next_frame:
             for camera in cameras.values():
-                depth, labels, _ = render(world, camera_pose(base, camera.mount), intrinsics, t)
+                depth, labels, _ = render(world, camera_pose(base, camera.mount), intrinsics, t,
+                                          people=crowd.positions())
                 terrain.add_frame(camera, labels, depth, intrinsics, base, t)
                 dynamic.add_frame(camera, depth, intrinsics, base, t)
             next_frame += settings.camera_period
@@ -178,7 +188,7 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
             break
         gate.accept(*decision.command, t)
         for _ in range(settings.physics_steps):
-            people = world.people_at(t + physics_dt)
+            people = crowd.advance(physics_dt, chair.pose[:2])
             chair.set_people(people, PERSON_RADIUS, physics_dt)
             chair.step(*gate.wheels(t, physics_dt), physics_dt)
             t += physics_dt
@@ -203,6 +213,7 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
         "spl": round(optimal / max(length, optimal), 4) if success else 0.0,
         "clearance_m": round(least_clearance, 4) if math.isfinite(least_clearance) else 0.0,
         "collisions": int(chair.contacts), "collided": int(chair.contacts > 0),
+        "structure_contacts": chair.contacts_by["structure"], "person_contacts": chair.contacts_by["person"],
         "high_risk_entry": int((met > HIGH_RISK).any()),
         "peak_risk": round(float(met.max()) / 100.0, 4) if met.size else 0.0,
         "time_s": round(t, 2),

@@ -22,7 +22,8 @@ import numpy as np
 from lrm_nav.sim.montecarlo import METHODS, RunSettings, make_trials, run_trial
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
-          "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s"]
+          "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",
+          "person_contacts"]
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
 
 
@@ -37,8 +38,9 @@ def read_runs(path: Path) -> list[dict]:
     with path.open() as f:
         rows = list(csv.DictReader(f))
     for row in rows:
-        for key in ("index", "world_seed", "success", "collisions", "collided", "high_risk_entry"):
-            row[key] = int(row[key])
+        for key in ("index", "world_seed", "success", "collisions", "collided", "high_risk_entry",
+                    "structure_contacts", "person_contacts"):
+            row[key] = int(row.get(key) or 0)
         for key in ("rho", "path_m", "shortest_m", "spl", "clearance_m", "peak_risk", "time_s"):
             row[key] = float(row[key])
     return rows
@@ -126,6 +128,16 @@ def write_tables(out: Path, rows, densities, methods) -> None:
     lines += ["", "## Paired comparison: Noisy-OR minus each method, per run (95% bootstrap CI)", "",
               "| rho | vs | SPL | clearance (m) | collisions | peak risk |", "| --- | --- | --- | --- | --- | --- |"]
     lines += ["| " + " | ".join(line) + " |" for line in paired(rows, densities, methods)]
+    lines += ["", "## Beyond the paper: contact events per run by what was hit (mean over all runs)", "",
+              "| rho | " + " | ".join(f"{LABELS[m]} structures | {LABELS[m]} people" for m in order) + " |",
+              "| --- |" + " --- | --- |" * len(order)]
+    for rho in densities:
+        cells = []
+        for method in order:
+            runs = [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
+            for key in ("structure_contacts", "person_contacts"):
+                cells.append(f"{np.mean([r[key] for r in runs]):.2f}" if runs else "—")
+        lines.append(f"| {rho:g} | " + " | ".join(cells) + " |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 

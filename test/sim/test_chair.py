@@ -46,6 +46,32 @@ def test_collision_with_an_obstacle_is_one_contact_event_and_stops_the_chair():
     drive(chair, -0.3, 0.0, 1.0)
     drive(chair, 0.5, 0.0, 3.0)
     assert chair.contacts == 2
+    assert chair.contacts_by == {"structure": 2, "person": 0}
+
+
+def test_driving_into_a_standing_person_is_a_person_contact():
+    chair = SimulatedChair()
+    for _ in range(int(round(6.0 / DT))):
+        chair.set_people([[2.0, 0.0]], 0.25, DT)
+        chair.step(0.5, 0.0, DT)
+    assert chair.contacts_by == {"structure": 0, "person": 1}
+    assert chair.pose[0] < 2.0 - 0.25 - 0.55 + 0.05
+
+
+def test_people_give_way_to_the_chair_but_walk_on_when_it_is_behind_them():
+    import numpy as np
+
+    from lrm_nav.sim.hospital import Crowd, Person
+
+    towards = Person(np.array([[5.0, 0.0], [-5.0, 0.0]]), 1.0, 0.0)  # walks -x from x = 5
+    away = Person(np.array([[-0.5, 0.5], [-20.5, 0.5]]), 1.0, 0.0)  # walks -x, the chair just behind it
+    crowd = Crowd([towards, away], yield_distance=1.5)
+    chair = (0.0, 0.0)
+    for _ in range(100):  # 10 s
+        crowd.advance(0.1, chair)
+    first, second = crowd.positions()
+    assert 1.4 <= first[0] <= 1.6 and first[1] == pytest.approx(0.0)  # waits just short of the chair
+    assert second[0] == pytest.approx(-10.5)  # the chair behind it is not in its way: 10 m walked
 
 
 def test_same_commands_same_path():

@@ -15,7 +15,7 @@ from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.critics import FootprintCostMap, RouteField
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
-from lrm_nav.core.mppi.route import lookahead_point, plan_route, route_blocked
+from lrm_nav.core.mppi.route import lookahead_point, plan, route_blocked
 from lrm_nav.core.q500m import Footprint
 
 IDLE, ACTIVE, REACHED, BLOCKED = "idle", "active", "reached", "blocked"
@@ -35,6 +35,10 @@ class ControllerSettings:
     # risky band look as good as crossing it).
     lookahead: float | None = None
     unknown_risk: float = 0.0
+    # Beyond the paper: while the goal is out of reach, MPPI's terminal terms read the route's cost-to-go
+    # (distance round walls) instead of aiming straight at the lookahead point, which cuts corners into
+    # door jambs. False: the lookahead point, as before.
+    terminal_cost_to_go: bool = True
 
 
 @dataclass
@@ -57,6 +61,7 @@ class NavigationController:
         self.costmap: FootprintCostMap | None = None
         self.window = None  # (mu, geometry) of the newest fused map
         self.route = None
+        self.cost_to_go = None
         self._planned_at = -math.inf
         self._lethal = settings.lethal_cost / 100.0
         self._half_width = settings.footprint.width / 2.0 + settings.footprint.padding
@@ -122,8 +127,9 @@ class NavigationController:
 
     def _replan(self, position, now: float) -> None:
         mu, geometry = self._route_grid()
-        self.route = plan_route(mu, geometry, position, self.goal[:2], self._half_width,
-                                self.settings.route_risk_weight, self.settings.unknown_risk, self._lethal)
+        self.route, self.cost_to_go = plan(mu, geometry, position, self.goal[:2], self._half_width,
+                                           self.settings.route_risk_weight, self.settings.unknown_risk,
+                                           self._lethal)
         self._planned_at = now
         # The route critic's distance field, once per route on the route's grid.
         self.optimizer.route_field = None if self.route is None else RouteField(self.route, geometry)
@@ -152,7 +158,10 @@ class NavigationController:
             return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
         point, nearest = lookahead_point(self.route, pose[:2], lookahead)
         remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
-        target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
+        goal_in_reach = remaining <= lookahead
+        target = (gx, gy) if goal_in_reach else (float(point[0]), float(point[1]))
+        # Beyond reach the terminal terms follow the cost-to-go; within it, the paper's terms at the goal.
+        self.optimizer.cost_to_go = None if goal_in_reach or not self.settings.terminal_cost_to_go else self.cost_to_go
         result = self.optimizer.optimize(pose, velocity, self.costmap, target)
         if result.blocked:
             return Decision((0.0, 0.0), BLOCKED, "every rollout collides or leaves the map: stopping",

@@ -253,6 +253,9 @@ class CriticData:
     start_depth: float = -1.0  # how deep the chair's pose now reaches into a clearance (m); < 0: clear
     start_hits: int = 0  # outline points of the chair's pose now in lethal cells (when start_depth >= 0)
     route: RouteField | None = None
+    # The route planner's cost-to-go; set while the goal lies beyond the horizon's reach, and then the
+    # terminal terms read it instead of aiming straight at ``target``.
+    cost_to_go: object | None = None
 
 
 class RiskCritic:
@@ -283,24 +286,33 @@ class RiskCritic:
 
 
 class TerminalDistanceCritic:
-    """w_terminal * |p_H - target|: progress towards the target at the end of the horizon."""
+    """w_terminal * |p_H - target|: progress towards the target at the end of the horizon. While the goal
+    is beyond reach, the distance is the route planner's cost-to-go from p_H (beyond the paper): on open
+    ground the same distance to the goal, but measured round walls, so no rollout gains by heading for a
+    point on the far side of a tent wall."""
 
     def __init__(self, weight: float = 12.0):
         self.weight = weight
 
     def score(self, data: CriticData) -> np.ndarray:
+        if data.cost_to_go is not None:
+            return np.float32(self.weight) * data.cost_to_go.lookup(data.x[-1], data.y[-1])
         return np.float32(self.weight) * np.hypot(data.x[-1] - np.float32(data.target[0]),
                                                   data.y[-1] - np.float32(data.target[1]))
 
 
 class HeadingCritic:
-    """w_heading * wrap(bearing from p_H to the target - theta_H)^2; nothing once p_H is at the target."""
+    """w_heading * wrap(bearing from p_H to the target - theta_H)^2; nothing once p_H is at the target.
+    With the cost-to-go, the bearing is the direction of travel along the cheapest way at p_H."""
 
     def __init__(self, weight: float = 0.5, near: float = 0.3):
         self.weight = weight
         self.near = near
 
     def score(self, data: CriticData) -> np.ndarray:
+        if data.cost_to_go is not None:
+            error = wrap_angle(data.cost_to_go.heading_at(data.x[-1], data.y[-1]) - data.yaw[-1])
+            return np.float32(self.weight) * error * error
         dx = np.float32(data.target[0]) - data.x[-1]
         dy = np.float32(data.target[1]) - data.y[-1]
         error = wrap_angle(np.arctan2(dy, dx) - data.yaw[-1])

@@ -75,6 +75,7 @@ class MPPIOptimizer:
         self.critics = [RiskCritic(settings.w_risk), TerminalDistanceCritic(settings.w_terminal),
                         HeadingCritic(settings.w_heading), RouteCritic(settings.w_route)]
         self.route_field = None  # set by the controller with each new route
+        self.cost_to_go = None  # set by the controller while the goal is beyond the horizon's reach
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
             self._bank = self.rng.standard_normal((2, settings.horizon, settings.noise_bank + settings.samples),
@@ -121,7 +122,7 @@ class MPPIOptimizer:
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
         r = rollout(state, v, w, self.settings.dt)
         data = CriticData(r.x, r.y, r.yaw, r.cos, r.sin, costmap, target, start_depth=start_depth,
-                          start_hits=start_hits, route=self.route_field)
+                          start_hits=start_hits, route=self.route_field, cost_to_go=self.cost_to_go)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)

@@ -1,13 +1,15 @@
-"""The global route to the goal (beyond the paper): A* over a risk grid, risk as cost.
+"""The global route to the goal (beyond the paper): Dijkstra from the goal over a risk grid, risk as cost.
 
 Goals in a field hospital lie behind tents, beyond the 10 m window and the 4 s horizon, so MPPI tracks a
 route: the latched precomputed layers with the newest fused window pasted over them, lethal cells blocked
 with the chair's half-width inflated, unknown ground passable, and each metre costing 1 + risk_weight * mu.
+The same search gives the cost-to-go from every cell, which MPPI's terminal terms read.
 """
 
 from __future__ import annotations
 
 import heapq
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -24,74 +26,170 @@ def blocked_cells(mu: np.ndarray, resolution: float, half_width: float, lethal: 
     return distance_transform_edt(~lethal_cells) * resolution <= half_width
 
 
-def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
-               risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0):
-    """The cheapest 8-connected path of cell centres from ``start`` to ``goal`` (world m), as (n, 2), or None.
+@dataclass
+class CostToGo:
+    """The route planner's cost from every cell to the goal (m, each metre weighted 1 + risk_weight * mu;
+    on open risk-free ground, the distance to the goal around obstacles) and the direction of travel there
+    (rad: towards the cell about a metre further along the cheapest way). MPPI's terminal terms read it,
+    so a rollout is rewarded for progress along the way to the goal, never for cutting a corner through
+    a wall towards a point beyond it."""
+
+    geometry: GridGeometry
+    value: np.ndarray  # (rows, cols) float32, finite
+    heading: np.ndarray  # (rows, cols) float32
+
+    def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bilinear cost-to-go at world points (any shape); the grid's highest value off it."""
+        x = np.asarray(x, dtype=np.float32)
+        out = np.empty(x.size, dtype=np.float32)
+        g = self.geometry
+        _bilinear(self.value, np.float32(g.origin_x), np.float32(g.origin_y), np.float32(1.0 / g.resolution),
+                  np.ascontiguousarray(x).reshape(-1),
+                  np.ascontiguousarray(y, dtype=np.float32).reshape(-1), out)
+        return out.reshape(x.shape)
+
+    def heading_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Direction of travel (rad) of the cell under each world point; 0 off the grid."""
+        from lrm_nav.core.grid import sample
+
+        return sample(self.heading, self.geometry, x, y, outside=0.0)
+
+
+# A blocked cell's steps cost this many times a free one's: the field stays finite and rises into the
+# inflation round obstacles, so rollouts ending near a wall still compare sensibly.
+BLOCKED_STEP_FACTOR = 5.0
+# Cells along the cheapest way that the direction of travel looks ahead (3 cells: about a metre at 0.3 m).
+HEADING_CELLS = 3
+
+
+def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, risk_weight: float = 10.0,
+         unknown_risk: float = 0.0, lethal: float = 1.0):
+    """(route, cost_to_go): the cheapest 8-connected path of cell centres from ``start`` to ``goal`` (world
+    m) as (n, 2), and the cost-to-go field it descends; (None, None) when no free path exists.
 
     ``mu`` (rows, cols): fused risk 0..1, NaN unknown (costed as ``unknown_risk``). Start and goal are
     moved to the nearest unblocked cell if they sit in the inflation (the chair may start next to a wall).
     """
+    if geometry.origin_yaw != 0.0:
+        raise ValueError("the route grid must be axis-aligned")
     rows, cols = geometry.shape
     blocked = blocked_cells(mu, geometry.resolution, half_width, lethal)
     risk = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=unknown_risk)
     free = ~blocked
     if not free.any():
-        return None
+        return None, None
     start_cell = _nearest_free(geometry, free, start)
     goal_cell = _nearest_free(geometry, free, goal)
     if start_cell is None or goal_cell is None:
-        return None
+        return None, None
     start_index = start_cell[0] * cols + start_cell[1]
     goal_index = goal_cell[0] * cols + goal_cell[1]
-    pred = np.full(rows * cols, -1, dtype=np.int64)
-    if not np.isfinite(_grid_astar(free, risk, geometry.resolution, float(risk_weight), start_index, goal_index,
-                                   pred)):
-        return None
-    path = [goal_index]
-    while path[-1] != start_index:
-        path.append(int(pred[path[-1]]))
-    cells = np.array(path[::-1])
+    dist = np.full(rows * cols, np.inf)
+    towards = np.full(rows * cols, -1, dtype=np.int64)
+    _cost_to_go(free, risk, geometry.resolution, float(risk_weight), goal_index, BLOCKED_STEP_FACTOR, dist,
+                towards)
+    # The first pass settles free cells only: a free start reached in it has a free path all the way.
+    if start_index != goal_index and not _reached_freely(towards, free.reshape(-1), start_index, goal_index):
+        return None, None
+    path = [start_index]
+    while path[-1] != goal_index:
+        path.append(int(towards[path[-1]]))
+    cells = np.array(path)
     x, y = geometry.cell_to_world(cells % cols, cells // cols)
-    return np.stack([x, y], axis=1)
+    route = np.stack([x, y], axis=1)
+
+    finite = np.isfinite(dist)
+    value = np.where(finite, dist, (dist[finite].max() if finite.any() else 0.0) + 100.0).astype(np.float32)
+    index = np.arange(rows * cols)
+    ahead = index
+    for _ in range(HEADING_CELLS):
+        ahead = np.where(towards[ahead] >= 0, towards[ahead], ahead)
+    here_x, here_y = geometry.cell_to_world(index % cols, index // cols)
+    ahead_x, ahead_y = geometry.cell_to_world(ahead % cols, ahead // cols)
+    heading = np.arctan2(ahead_y - here_y, ahead_x - here_x).astype(np.float32)
+    return route, CostToGo(geometry, value.reshape(rows, cols), heading.reshape(rows, cols))
+
+
+def _reached_freely(towards, free, start, goal) -> bool:
+    # The start's way to the goal exists and never leaves the free cells.
+    cell, steps = start, 0
+    while cell != goal:
+        cell = int(towards[cell])
+        steps += 1
+        if cell < 0 or not free[cell] or steps > towards.size:
+            return False
+    return True
+
+
+def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
+               risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0):
+    """The route of ``plan`` alone: (n, 2) or None."""
+    return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal)[0]
 
 
 @jit
-def _grid_astar(free, risk, resolution, risk_weight, start, goal, pred):
-    """A* over the 8-connected free cells from ``start`` until ``goal`` is settled (flat indices); a step
-    between cells a and b costs its length * (1 + risk_weight * (mu_a + mu_b) / 2), so the octile distance
-    (every metre costs at least 1) is a consistent heuristic and the path is the cheapest, as Dijkstra's.
-    Fills ``pred`` and returns the goal's cost (inf when unreachable)."""
+def _cost_to_go(free, risk, resolution, risk_weight, goal, blocked_factor, dist, towards):
+    """Dijkstra from ``goal`` (a flat index) over the 8-connected free cells; a step between cells a and b
+    costs its length * (1 + risk_weight * (mu_a + mu_b) / 2). Then the blocked cells are filled from the
+    free ones, their steps costing ``blocked_factor`` times more. ``dist``: cost to the goal; ``towards``:
+    the neighbour one step closer (-1 at the goal and where unreachable)."""
     rows, cols = free.shape
-    goal_r, goal_c = goal // cols, goal % cols
-    dist = np.full(rows * cols, np.inf)
-    done = np.zeros(rows * cols, dtype=np.bool_)
-    dist[start] = 0.0
-    heap = [(0.0, start)]
     diagonal = resolution * np.sqrt(2.0)
-    while len(heap) > 0:
-        _, cell = heapq.heappop(heap)
-        if done[cell]:
+    for blocked_pass in (False, True):
+        done = np.zeros(rows * cols, dtype=np.bool_)
+        heap = [(0.0, goal)]
+        if blocked_pass:
+            heap.pop()
+            for i in range(rows * cols):
+                if np.isfinite(dist[i]):
+                    heap.append((dist[i], i))
+            heapq.heapify(heap)
+        else:
+            dist[goal] = 0.0
+        while len(heap) > 0:
+            _, cell = heapq.heappop(heap)
+            if done[cell]:
+                continue
+            done[cell] = True
+            d = dist[cell]
+            r, c = cell // cols, cell % cols
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    rr, cc = r + dr, c + dc
+                    if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                        continue
+                    if free[rr, cc] == blocked_pass:  # the first pass stays on free cells, the second fills
+                        continue
+                    step = diagonal if dr != 0 and dc != 0 else resolution
+                    cost = step * (1.0 + risk_weight * 0.5 * (risk[r, c] + risk[rr, cc]))
+                    if blocked_pass:
+                        cost *= blocked_factor
+                    other = rr * cols + cc
+                    if d + cost < dist[other]:
+                        dist[other] = d + cost
+                        towards[other] = cell
+                        heapq.heappush(heap, (d + cost, other))
+
+
+@jit
+def _bilinear(table, x0, y0, inv, x, y, out):
+    rows, cols = table.shape
+    highest = table.max()
+    for i in range(x.shape[0]):
+        # Continuous coordinates with cell centres at whole numbers.
+        u = (x[i] - x0) * inv - 0.5
+        v = (y[i] - y0) * inv - 0.5
+        if not (u >= -0.5 and v >= -0.5 and u <= cols - 0.5 and v <= rows - 0.5):  # off the grid, or NaN
+            out[i] = highest
             continue
-        done[cell] = True
-        if cell == goal:
-            break
-        d = dist[cell]
-        r, c = cell // cols, cell % cols
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                rr, cc = r + dr, c + dc
-                if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols or not free[rr, cc]:
-                    continue
-                step = diagonal if dr != 0 and dc != 0 else resolution
-                nd = d + step * (1.0 + risk_weight * 0.5 * (risk[r, c] + risk[rr, cc]))
-                other = rr * cols + cc
-                if nd < dist[other]:
-                    dist[other] = nd
-                    pred[other] = cell
-                    du, dv = abs(cc - goal_c), abs(rr - goal_r)
-                    heuristic = (max(du, dv) - min(du, dv)) * resolution + min(du, dv) * diagonal
-                    heapq.heappush(heap, (nd + heuristic, other))
-    return dist[goal]
+        u = min(max(u, 0.0), cols - 1.0)
+        v = min(max(v, 0.0), rows - 1.0)
+        c, r = int(u), int(v)
+        c1, r1 = min(c + 1, cols - 1), min(r + 1, rows - 1)
+        fu, fv = u - c, v - r
+        top = table[r, c] * (1 - fu) + table[r, c1] * fu
+        bottom = table[r1, c] * (1 - fu) + table[r1, c1] * fu
+        out[i] = top * (1 - fv) + bottom * fv
 
 
 def _nearest_free(geometry: GridGeometry, free: np.ndarray, point):
