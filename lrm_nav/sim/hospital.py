@@ -114,29 +114,78 @@ class Person:
 
 
 class Crowd:
-    """The world's people on their routes, each with its own clock that stops while the chair is in its way
-    (its centre within ``yield_distance`` m ahead of the person): people in a field hospital give way to a
-    wheelchair rather than walk into it. A chair that drives into a person who waits is still a contact."""
+    """The world's people on their routes, giving way to the chair as people in a field hospital do.
 
-    def __init__(self, people: list, yield_distance: float = 1.5):
+    A person whose way the chair is in (its centre within ``yield_distance`` m ahead) waits, for at most
+    ``max_wait`` s; then they step ``sidestep`` m aside (away from the chair, at walking pace) and walk
+    on past it, and step back once the chair is well behind. Each person keeps their own clock, which
+    stops while they wait. Nobody walks on within ``keep_clear`` m of the chair's drive axle (the chair
+    reaches 0.8 m ahead of it; ``touch``: a person there would touch it): they step aside or stand
+    instead. A chair that drives into a person is still a contact."""
+
+    def __init__(self, people: list, yield_distance: float = 1.5, max_wait: float = 4.0, sidestep: float = 1.2,
+                 step_speed: float = 0.8, clear_distance: float = 3.0, keep_clear: float = 1.1,
+                 touch: float = 0.9):
         self.people = list(people)
-        self.yield_distance = yield_distance
-        self.clock = np.zeros(len(self.people))
+        self.keep_clear, self.touch = keep_clear, touch
+        self.yield_distance, self.max_wait, self.sidestep = yield_distance, max_wait, sidestep
+        self.step_speed, self.clear_distance = step_speed, clear_distance
+        n = len(self.people)
+        self.clock = np.zeros(n)
+        self.waited = np.zeros(n)
+        self.side = np.zeros(n)  # -1, 0 or +1: which way the person has stepped
+        self.offset = np.zeros(n)  # m to the left of their route
+        self._positions = None
+
+    def _frame(self, i: int, clock: float | None = None):
+        """(position on the route, unit heading, unit left) of person ``i`` at ``clock`` (theirs by default)."""
+        clock = self.clock[i] if clock is None else clock
+        here = np.array(self.people[i].position(clock))
+        ahead = np.array(self.people[i].position(clock + 0.5)) - here
+        norm = float(np.hypot(*ahead))
+        heading = ahead / norm if norm > 1e-9 else np.array([1.0, 0.0])
+        return here, heading, np.array([-heading[1], heading[0]])
 
     def positions(self) -> np.ndarray:
-        return np.array([p.position(c) for p, c in zip(self.people, self.clock)]).reshape(-1, 2)
+        if self._positions is None:
+            self._positions = np.array([self._at(i, self.clock[i], self.offset[i])
+                                        for i in range(len(self.people))]).reshape(-1, 2)
+        return self._positions
+
+    def _at(self, i: int, clock: float, offset: float) -> np.ndarray:
+        here, _, left = self._frame(i, clock)
+        return here + offset * left
 
     def advance(self, dt: float, chair_xy) -> np.ndarray:
-        """Step every clock by ``dt`` unless the chair at ``chair_xy`` is in that person's way; returns the
-        new positions."""
-        for i, person in enumerate(self.people):
-            here = np.array(person.position(self.clock[i]))
-            heading = np.array(person.position(self.clock[i] + 0.5)) - here
-            to_chair = np.asarray(chair_xy, dtype=float) - here
-            in_way = np.hypot(*to_chair) < self.yield_distance and float(heading @ to_chair) > 0.0
-            if not in_way:
-                self.clock[i] += dt
-        return self.positions()
+        """Step every person by ``dt`` s with the chair at ``chair_xy``; returns the new positions."""
+        chair = np.asarray(chair_xy, dtype=float)
+        now = self.positions()
+        moved = now.copy()
+        for i in range(len(self.people)):
+            _, heading, left = self._frame(i)
+            to_chair = chair - now[i]
+            distance = float(np.hypot(*to_chair))
+            in_way = distance < self.yield_distance and float(heading @ to_chair) > 0.0
+            if distance > self.clear_distance:
+                self.waited[i], self.side[i] = 0.0, 0.0
+            if in_way and self.side[i] == 0.0 and self.waited[i] < self.max_wait:
+                self.waited[i] += dt  # wait for the chair to pass
+                continue
+            if in_way and self.side[i] == 0.0:  # waited long enough: step aside, away from the chair
+                self.side[i] = -1.0 if float(left @ to_chair) > 0.0 else 1.0
+            target = self.side[i] * self.sidestep
+            offset = self.offset[i] + float(np.clip(target - self.offset[i], -self.step_speed * dt,
+                                                    self.step_speed * dt))
+            # Walk on (and step aside) unless that closes in on the chair within keep_clear; else only step
+            # aside, unless that touches it; else stand.
+            for clock, clear in ((self.clock[i] + dt, self.keep_clear), (self.clock[i], self.touch)):
+                there = self._at(i, clock, offset)
+                gap = float(np.hypot(*(chair - there)))
+                if gap >= clear or gap >= distance:
+                    self.clock[i], self.offset[i], moved[i] = clock, offset, there
+                    break
+        self._positions = moved
+        return moved
 
 
 @dataclass

@@ -122,7 +122,7 @@ def shortest_path_length(world: World, site: GridGeometry, static: np.ndarray, s
     """l of SPL: the shortest collision-free path in the layout (walls and keep-outs, inflated by the chair's
     half-width), ignoring risk."""
     mu = np.where(static >= 100.0, 1.0, 0.0).astype(np.float32)
-    route = plan_route(mu, site, start[:2], goal, Footprint().width / 2.0, risk_weight=0.0)
+    route = plan_route(mu, site, start[:2], goal, Footprint().width / 2.0, risk_weight=0.0, clearance_weight=0.0)
     if route is None:
         return math.hypot(goal[0] - start[0], goal[1] - start[1])
     pts = np.vstack([start[:2], route, goal])

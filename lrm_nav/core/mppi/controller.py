@@ -28,6 +28,10 @@ class ControllerSettings:
     goal_tolerance: float = 0.3
     lethal_cost: float = 100.0
     route_risk_weight: float = 10.0  # each metre of the route costs 1 + this * mu
+    # ... plus up to this much near lethal cells, fading out over route_clearance_distance m: routes keep to
+    # the middle of passages and meet doors square on, so the 1.1 m chair has room to turn into them.
+    route_clearance_weight: float = 3.0
+    route_clearance_distance: float = 0.9
     route_method: str = "noisy_or"  # how the precomputed layers combine for the route
     replan_period: float = 1.0
     # m along the route that MPPI aims at; None: the horizon's reach (v_max * horizon * dt), so that the
@@ -35,9 +39,9 @@ class ControllerSettings:
     # risky band look as good as crossing it).
     lookahead: float | None = None
     unknown_risk: float = 0.0
-    # Beyond the paper: while the goal is out of reach, MPPI's terminal terms read the route's cost-to-go
-    # (distance round walls) instead of aiming straight at the lookahead point, which cuts corners into
-    # door jambs. False: the lookahead point, as before.
+    # Beyond the paper: MPPI's terminal terms read the route's cost-to-go to the goal (distance round walls
+    # and through doors) instead of aiming straight at a lookahead point on the route (or at the goal once
+    # it is within reach), which cuts corners into door jambs. False: the lookahead point.
     terminal_cost_to_go: bool = True
 
 
@@ -127,9 +131,10 @@ class NavigationController:
 
     def _replan(self, position, now: float) -> None:
         mu, geometry = self._route_grid()
+        s = self.settings
         self.route, self.cost_to_go = plan(mu, geometry, position, self.goal[:2], self._half_width,
-                                           self.settings.route_risk_weight, self.settings.unknown_risk,
-                                           self._lethal)
+                                           s.route_risk_weight, s.unknown_risk, self._lethal,
+                                           s.route_clearance_weight, s.route_clearance_distance)
         self._planned_at = now
         # The route critic's distance field, once per route on the route's grid.
         self.optimizer.route_field = None if self.route is None else RouteField(self.route, geometry)
@@ -149,19 +154,22 @@ class NavigationController:
         due = now - self._planned_at >= self.settings.replan_period
         if self.route is None or due or route_blocked(self.route, *self.window, self._half_width, self._lethal):
             self._replan(pose[:2], now)
-        s = self.settings.mppi
-        lookahead = self.settings.lookahead or s.v_max * s.horizon * s.dt
         if self.route is None:
             # Every way to the goal is blocked by known lethal cells (a person in a doorway, a gap narrower
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
             return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
-        point, nearest = lookahead_point(self.route, pose[:2], lookahead)
-        remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
-        goal_in_reach = remaining <= lookahead
-        target = (gx, gy) if goal_in_reach else (float(point[0]), float(point[1]))
-        # Beyond reach the terminal terms follow the cost-to-go; within it, the paper's terms at the goal.
-        self.optimizer.cost_to_go = None if goal_in_reach or not self.settings.terminal_cost_to_go else self.cost_to_go
+        if self.settings.terminal_cost_to_go:
+            # The terminal terms follow the route's cost-to-go to the goal itself.
+            target = (gx, gy)
+            self.optimizer.cost_to_go = self.cost_to_go
+        else:
+            s = self.settings.mppi
+            lookahead = self.settings.lookahead or s.v_max * s.horizon * s.dt
+            point, nearest = lookahead_point(self.route, pose[:2], lookahead)
+            remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
+            target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
+            self.optimizer.cost_to_go = None
         result = self.optimizer.optimize(pose, velocity, self.costmap, target)
         if result.blocked:
             return Decision((0.0, 0.0), BLOCKED, "every rollout collides or leaves the map: stopping",

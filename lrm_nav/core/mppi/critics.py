@@ -253,8 +253,7 @@ class CriticData:
     start_depth: float = -1.0  # how deep the chair's pose now reaches into a clearance (m); < 0: clear
     start_hits: int = 0  # outline points of the chair's pose now in lethal cells (when start_depth >= 0)
     route: RouteField | None = None
-    # The route planner's cost-to-go; set while the goal lies beyond the horizon's reach, and then the
-    # terminal terms read it instead of aiming straight at ``target``.
+    # The route planner's cost-to-go (then ``target`` is the goal): the terminal terms read it.
     cost_to_go: object | None = None
 
 
@@ -285,38 +284,53 @@ class RiskCritic:
         return np.float32(self.weight) * data.footprint_risk.sum(axis=0) + extra
 
 
+# Within this cost-to-go (m) of the goal, the terminal terms blend into the paper's straight distance and
+# bearing to the goal point itself (the field is coarse there: its cells are 0.3 m).
+NEAR_GOAL = 1.0
+
+
+def _near_goal_weight(data: "CriticData"):
+    """(cost-to-go at p_H, weight of the straight-to-goal terms: 1 at the goal, 0 beyond NEAR_GOAL)."""
+    value = data.cost_to_go.lookup(data.x[-1], data.y[-1])
+    return value, np.clip(np.float32(2.0) - value * np.float32(2.0 / NEAR_GOAL), 0.0, 1.0).astype(np.float32)
+
+
 class TerminalDistanceCritic:
-    """w_terminal * |p_H - target|: progress towards the target at the end of the horizon. While the goal
-    is beyond reach, the distance is the route planner's cost-to-go from p_H (beyond the paper): on open
-    ground the same distance to the goal, but measured round walls, so no rollout gains by heading for a
-    point on the far side of a tent wall."""
+    """w_terminal * |p_H - target|: progress towards the target at the end of the horizon. With the route's
+    cost-to-go (beyond the paper; the target is then the goal), the distance is the cost-to-go from p_H: on
+    open ground the same distance to the goal, but measured round walls and through doors, so no rollout
+    gains by heading for the goal through a tent wall; the last metre is the straight distance."""
 
     def __init__(self, weight: float = 12.0):
         self.weight = weight
 
     def score(self, data: CriticData) -> np.ndarray:
-        if data.cost_to_go is not None:
-            return np.float32(self.weight) * data.cost_to_go.lookup(data.x[-1], data.y[-1])
-        return np.float32(self.weight) * np.hypot(data.x[-1] - np.float32(data.target[0]),
-                                                  data.y[-1] - np.float32(data.target[1]))
+        direct = np.hypot(data.x[-1] - np.float32(data.target[0]), data.y[-1] - np.float32(data.target[1]))
+        if data.cost_to_go is None:
+            return np.float32(self.weight) * direct
+        value, near = _near_goal_weight(data)
+        return np.float32(self.weight) * (near * direct + (np.float32(1.0) - near) * value)
 
 
 class HeadingCritic:
     """w_heading * wrap(bearing from p_H to the target - theta_H)^2; nothing once p_H is at the target.
-    With the cost-to-go, the bearing is the direction of travel along the cheapest way at p_H."""
+    With the cost-to-go, the bearing is the direction of travel along the cheapest way at p_H (the
+    bearing to the goal in the last metre)."""
 
     def __init__(self, weight: float = 0.5, near: float = 0.3):
         self.weight = weight
         self.near = near
 
     def score(self, data: CriticData) -> np.ndarray:
-        if data.cost_to_go is not None:
-            error = wrap_angle(data.cost_to_go.heading_at(data.x[-1], data.y[-1]) - data.yaw[-1])
-            return np.float32(self.weight) * error * error
         dx = np.float32(data.target[0]) - data.x[-1]
         dy = np.float32(data.target[1]) - data.y[-1]
         error = wrap_angle(np.arctan2(dy, dx) - data.yaw[-1])
-        return np.where(np.hypot(dx, dy) > self.near, np.float32(self.weight) * error * error, np.float32(0.0))
+        to_target = np.where(np.hypot(dx, dy) > self.near, error * error, np.float32(0.0))
+        if data.cost_to_go is None:
+            return np.float32(self.weight) * to_target
+        _, near = _near_goal_weight(data)
+        along = wrap_angle(data.cost_to_go.heading_at(data.x[-1], data.y[-1]) - data.yaw[-1])
+        return np.float32(self.weight) * (near * to_target + (np.float32(1.0) - near) * along * along)
 
 
 class RouteCritic:

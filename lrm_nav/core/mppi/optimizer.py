@@ -75,7 +75,7 @@ class MPPIOptimizer:
         self.critics = [RiskCritic(settings.w_risk), TerminalDistanceCritic(settings.w_terminal),
                         HeadingCritic(settings.w_heading), RouteCritic(settings.w_route)]
         self.route_field = None  # set by the controller with each new route
-        self.cost_to_go = None  # set by the controller while the goal is beyond the horizon's reach
+        self.cost_to_go = None  # the route's cost-to-go, set by the controller each cycle
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
             self._bank = self.rng.standard_normal((2, settings.horizon, settings.noise_bank + settings.samples),

@@ -18,12 +18,17 @@ from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import GridGeometry
 
 
-def blocked_cells(mu: np.ndarray, resolution: float, half_width: float, lethal: float = 1.0) -> np.ndarray:
-    """Cells the chair's centre may not be in: within ``half_width`` (m, centre to centre) of a lethal cell."""
+def lethal_distance(mu: np.ndarray, resolution: float, lethal: float = 1.0) -> np.ndarray:
+    """Distance (m, centre to centre) from each cell to the nearest lethal cell; inf when there is none."""
     lethal_cells = np.nan_to_num(mu, nan=0.0) >= lethal
     if not lethal_cells.any():
-        return lethal_cells
-    return distance_transform_edt(~lethal_cells) * resolution <= half_width
+        return np.full(lethal_cells.shape, np.inf)
+    return distance_transform_edt(~lethal_cells) * resolution
+
+
+def blocked_cells(mu: np.ndarray, resolution: float, half_width: float, lethal: float = 1.0) -> np.ndarray:
+    """Cells the chair's centre may not be in: within ``half_width`` (m, centre to centre) of a lethal cell."""
+    return lethal_distance(mu, resolution, lethal) <= half_width
 
 
 @dataclass
@@ -63,18 +68,27 @@ HEADING_CELLS = 3
 
 
 def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, risk_weight: float = 10.0,
-         unknown_risk: float = 0.0, lethal: float = 1.0):
+         unknown_risk: float = 0.0, lethal: float = 1.0, clearance_weight: float = 0.0,
+         clearance_distance: float = 1.0):
     """(route, cost_to_go): the cheapest 8-connected path of cell centres from ``start`` to ``goal`` (world
     m) as (n, 2), and the cost-to-go field it descends; (None, None) when no free path exists.
 
-    ``mu`` (rows, cols): fused risk 0..1, NaN unknown (costed as ``unknown_risk``). Start and goal are
-    moved to the nearest unblocked cell if they sit in the inflation (the chair may start next to a wall).
+    ``mu`` (rows, cols): fused risk 0..1, NaN unknown (costed as ``unknown_risk``). Each metre costs
+    1 + risk_weight * mu, plus up to ``clearance_weight`` more at the edge of the inflation, falling to
+    nothing ``clearance_distance`` m further out (Nav2's inflation gradient): the route keeps to the middle
+    of passages and meets a door square on, leaving a 1.1 m chair room to turn. Start and goal are moved
+    to the nearest unblocked cell if they sit in the inflation (the chair may start next to a wall).
     """
     if geometry.origin_yaw != 0.0:
         raise ValueError("the route grid must be axis-aligned")
     rows, cols = geometry.shape
-    blocked = blocked_cells(mu, geometry.resolution, half_width, lethal)
+    distance = lethal_distance(mu, geometry.resolution, lethal)
+    blocked = distance <= half_width
     risk = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=unknown_risk)
+    # Each cell's cost per metre beyond the first: risk, and nearness to lethal cells.
+    extra = risk_weight * risk
+    if clearance_weight > 0.0:
+        extra += clearance_weight * np.clip(1.0 - (distance - half_width) / clearance_distance, 0.0, 1.0)
     free = ~blocked
     if not free.any():
         return None, None
@@ -86,8 +100,7 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     goal_index = goal_cell[0] * cols + goal_cell[1]
     dist = np.full(rows * cols, np.inf)
     towards = np.full(rows * cols, -1, dtype=np.int64)
-    _cost_to_go(free, risk, geometry.resolution, float(risk_weight), goal_index, BLOCKED_STEP_FACTOR, dist,
-                towards)
+    _cost_to_go(free, extra, geometry.resolution, goal_index, BLOCKED_STEP_FACTOR, dist, towards)
     # The first pass settles free cells only: a free start reached in it has a free path all the way.
     if start_index != goal_index and not _reached_freely(towards, free.reshape(-1), start_index, goal_index):
         return None, None
@@ -122,15 +135,15 @@ def _reached_freely(towards, free, start, goal) -> bool:
 
 
 def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
-               risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0):
+               risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0, **kwargs):
     """The route of ``plan`` alone: (n, 2) or None."""
-    return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal)[0]
+    return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal, **kwargs)[0]
 
 
 @jit
-def _cost_to_go(free, risk, resolution, risk_weight, goal, blocked_factor, dist, towards):
+def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards):
     """Dijkstra from ``goal`` (a flat index) over the 8-connected free cells; a step between cells a and b
-    costs its length * (1 + risk_weight * (mu_a + mu_b) / 2). Then the blocked cells are filled from the
+    costs its length * (1 + (extra_a + extra_b) / 2). Then the blocked cells are filled from the
     free ones, their steps costing ``blocked_factor`` times more. ``dist``: cost to the goal; ``towards``:
     the neighbour one step closer (-1 at the goal and where unreachable)."""
     rows, cols = free.shape
@@ -161,7 +174,7 @@ def _cost_to_go(free, risk, resolution, risk_weight, goal, blocked_factor, dist,
                     if free[rr, cc] == blocked_pass:  # the first pass stays on free cells, the second fills
                         continue
                     step = diagonal if dr != 0 and dc != 0 else resolution
-                    cost = step * (1.0 + risk_weight * 0.5 * (risk[r, c] + risk[rr, cc]))
+                    cost = step * (1.0 + 0.5 * (extra[r, c] + extra[rr, cc]))
                     if blocked_pass:
                         cost *= blocked_factor
                     other = rr * cols + cc

@@ -8,7 +8,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.mppi.route import blocked_cells, plan_route
+from lrm_nav.core.mppi.route import blocked_cells, lethal_distance, plan_route
 
 RISK_WEIGHT = 10.0
 
@@ -64,3 +64,22 @@ def test_no_route_when_the_goal_is_walled_off():
     mu = np.zeros(geometry.shape, np.float32)
     mu[:, 15] = 1.0
     assert plan_route(mu, geometry, (1.0, 4.5), (8.0, 4.5), 0.3) is None
+
+
+def test_clearance_cost_keeps_the_route_off_the_walls_where_there_is_room():
+    geometry = GridGeometry(0.3, 40, 40, 0.0, 0.0)
+    x, y = geometry.cell_centers()
+    mu = np.zeros(geometry.shape, np.float32)
+    mu[(x > 4.5) & (x < 7.5) & (y < 8.0)] = 1.0  # a block to go round, open ground beyond its end
+    start, goal = (2.0, 2.0), (10.0, 2.0)
+    distance = lethal_distance(mu, geometry.resolution)
+
+    def closest(route):
+        col, row = geometry.world_to_cell(route[:, 0], route[:, 1])
+        return distance[row, col].min()
+
+    hugging = plan_route(mu, geometry, start, goal, 0.36)
+    keeping = plan_route(mu, geometry, start, goal, 0.36, clearance_weight=3.0, clearance_distance=0.9)
+    assert closest(hugging) < 0.36 + 0.3  # the shortest way brushes the corners
+    assert closest(keeping) >= 0.36 + 0.6  # a wider berth, with room all round
+    assert len(keeping) < 1.5 * len(hugging)  # for a modest detour
