@@ -9,6 +9,7 @@ point, the true risk map) for the simulated cameras and the evaluation; the laye
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,19 +99,22 @@ class Person:
     phase: float  # m along the route at t = 0
 
     def __post_init__(self):
-        self._pts = np.vstack([self.waypoints, self.waypoints[:1]])
-        self._seg = np.hypot(*np.diff(self._pts, axis=0).T)
-        self._ends = np.cumsum(self._seg)
+        pts = np.vstack([self.waypoints, self.waypoints[:1]]).astype(float)
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        # Plain floats: position() runs for every person at every physics step.
+        self._pts = pts.tolist()
+        self._seg = seg.tolist()
+        self._ends = np.cumsum(seg).tolist()
 
     def position(self, t: float) -> tuple:
-        total = self._ends[-1] if len(self._ends) else 0.0
+        total = self._ends[-1] if self._ends else 0.0
         if total <= 0.0:  # a person standing still
-            return float(self._pts[0, 0]), float(self._pts[0, 1])
+            return self._pts[0][0], self._pts[0][1]
         s = (self.phase + self.speed * t) % total
-        i = min(int(np.searchsorted(self._ends, s, side="right")), len(self._seg) - 1)
+        i = min(bisect.bisect_right(self._ends, s), len(self._seg) - 1)
         a = (s - (self._ends[i] - self._seg[i])) / self._seg[i] if self._seg[i] > 0 else 0.0
-        p = self._pts[i] + a * (self._pts[i + 1] - self._pts[i])
-        return float(p[0]), float(p[1])
+        (x0, y0), (x1, y1) = self._pts[i], self._pts[i + 1]
+        return x0 + a * (x1 - x0), y0 + a * (y1 - y0)
 
 
 class Crowd:
@@ -131,61 +135,57 @@ class Crowd:
         self.yield_distance, self.max_wait, self.sidestep = yield_distance, max_wait, sidestep
         self.step_speed, self.clear_distance = step_speed, clear_distance
         n = len(self.people)
-        self.clock = np.zeros(n)
-        self.waited = np.zeros(n)
-        self.side = np.zeros(n)  # -1, 0 or +1: which way the person has stepped
-        self.offset = np.zeros(n)  # m to the left of their route
+        self.clock = [0.0] * n  # s along each person's own route
+        self.waited = [0.0] * n
+        self.side = [0.0] * n  # -1, 0 or +1: which way the person has stepped
+        self.offset = [0.0] * n  # m to the left of their route
         self._positions = None
 
-    def _frame(self, i: int, clock: float | None = None):
-        """(position on the route, unit heading, unit left) of person ``i`` at ``clock`` (theirs by default)."""
-        clock = self.clock[i] if clock is None else clock
-        here = np.array(self.people[i].position(clock))
-        ahead = np.array(self.people[i].position(clock + 0.5)) - here
-        norm = float(np.hypot(*ahead))
-        heading = ahead / norm if norm > 1e-9 else np.array([1.0, 0.0])
-        return here, heading, np.array([-heading[1], heading[0]])
+    def _frame(self, i: int, clock: float):
+        """(x, y on the route, unit heading (hx, hy)) of person ``i`` at ``clock``; left is (-hy, hx)."""
+        x, y = self.people[i].position(clock)
+        ax, ay = self.people[i].position(clock + 0.5)
+        norm = math.hypot(ax - x, ay - y)
+        return (x, y, (ax - x) / norm, (ay - y) / norm) if norm > 1e-9 else (x, y, 1.0, 0.0)
+
+    def _at(self, i: int, clock: float, offset: float) -> tuple:
+        x, y, hx, hy = self._frame(i, clock)
+        return x - offset * hy, y + offset * hx
 
     def positions(self) -> np.ndarray:
         if self._positions is None:
-            self._positions = np.array([self._at(i, self.clock[i], self.offset[i])
-                                        for i in range(len(self.people))]).reshape(-1, 2)
-        return self._positions
-
-    def _at(self, i: int, clock: float, offset: float) -> np.ndarray:
-        here, _, left = self._frame(i, clock)
-        return here + offset * left
+            self._positions = [self._at(i, self.clock[i], self.offset[i]) for i in range(len(self.people))]
+        return np.array(self._positions, dtype=float).reshape(-1, 2)
 
     def advance(self, dt: float, chair_xy) -> np.ndarray:
         """Step every person by ``dt`` s with the chair at ``chair_xy``; returns the new positions."""
-        chair = np.asarray(chair_xy, dtype=float)
-        now = self.positions()
-        moved = now.copy()
+        cx, cy = float(chair_xy[0]), float(chair_xy[1])
+        self.positions()
         for i in range(len(self.people)):
-            _, heading, left = self._frame(i)
-            to_chair = chair - now[i]
-            distance = float(np.hypot(*to_chair))
-            in_way = distance < self.yield_distance and float(heading @ to_chair) > 0.0
+            _, _, hx, hy = self._frame(i, self.clock[i])
+            px, py = self._positions[i]
+            dx, dy = cx - px, cy - py
+            distance = math.hypot(dx, dy)
+            in_way = distance < self.yield_distance and hx * dx + hy * dy > 0.0
             if distance > self.clear_distance:
                 self.waited[i], self.side[i] = 0.0, 0.0
             if in_way and self.side[i] == 0.0 and self.waited[i] < self.max_wait:
                 self.waited[i] += dt  # wait for the chair to pass
                 continue
             if in_way and self.side[i] == 0.0:  # waited long enough: step aside, away from the chair
-                self.side[i] = -1.0 if float(left @ to_chair) > 0.0 else 1.0
+                self.side[i] = -1.0 if -hy * dx + hx * dy > 0.0 else 1.0
             target = self.side[i] * self.sidestep
-            offset = self.offset[i] + float(np.clip(target - self.offset[i], -self.step_speed * dt,
-                                                    self.step_speed * dt))
+            step = self.step_speed * dt
+            offset = self.offset[i] + min(max(target - self.offset[i], -step), step)
             # Walk on (and step aside) unless that closes in on the chair within keep_clear; else only step
             # aside, unless that touches it; else stand.
             for clock, clear in ((self.clock[i] + dt, self.keep_clear), (self.clock[i], self.touch)):
                 there = self._at(i, clock, offset)
-                gap = float(np.hypot(*(chair - there)))
+                gap = math.hypot(cx - there[0], cy - there[1])
                 if gap >= clear or gap >= distance:
-                    self.clock[i], self.offset[i], moved[i] = clock, offset, there
+                    self.clock[i], self.offset[i], self._positions[i] = clock, offset, there
                     break
-        self._positions = moved
-        return moved
+        return self.positions()
 
 
 @dataclass

@@ -187,9 +187,10 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
             outcome = "success"
             break
         gate.accept(*decision.command, t)
+        # The people walk at 10 Hz; their bodies glide to the new places over the physics steps.
+        people = crowd.advance(dt, (x, y))
+        chair.set_people(people, PERSON_RADIUS, dt)
         for _ in range(settings.physics_steps):
-            people = crowd.advance(physics_dt, chair.pose[:2])
-            chair.set_people(people, PERSON_RADIUS, physics_dt)
             chair.step(*gate.wheels(t, physics_dt), physics_dt)
             t += physics_dt
         x, y, yaw = chair.pose

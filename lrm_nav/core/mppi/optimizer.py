@@ -92,14 +92,15 @@ class MPPIOptimizer:
         s = self.settings
         if not s.noise_bank:
             return self.rng.standard_normal((2, s.horizon, s.samples), dtype=np.float32)
-        # Redraw a slice of the bank (and its repeat), so the bank turns over every noise_bank / refresh cycles.
+        # Redraw a block of the bank (and its repeat), so the bank turns over every noise_bank / refresh cycles.
         n = min(s.noise_refresh, s.noise_bank)
-        cols = np.arange(self._refresh_at, self._refresh_at + n) % s.noise_bank
-        fresh = self.rng.standard_normal((2, s.horizon, n), dtype=np.float32)
-        self._bank[:, :, cols] = fresh
-        repeat = cols < s.samples
-        self._bank[:, :, cols[repeat] + s.noise_bank] = fresh[:, :, repeat]
-        self._refresh_at = (self._refresh_at + n) % s.noise_bank
+        lo = self._refresh_at
+        hi = min(lo + n, s.noise_bank)
+        self._bank[:, :, lo:hi] = self.rng.standard_normal((2, s.horizon, hi - lo), dtype=np.float32)
+        if lo < s.samples:  # the first K columns are repeated after the bank
+            top = min(hi, s.samples)
+            self._bank[:, :, s.noise_bank + lo : s.noise_bank + top] = self._bank[:, :, lo:top]
+        self._refresh_at = hi % s.noise_bank
         start = int(self.rng.integers(0, s.noise_bank))
         return self._bank[:, :, start : start + s.samples]
 

@@ -151,10 +151,11 @@ def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards):
     for blocked_pass in (False, True):
         done = np.zeros(rows * cols, dtype=np.bool_)
         heap = [(0.0, goal)]
-        if blocked_pass:
+        if blocked_pass:  # seeded with the free cells that border blocked ones
             heap.pop()
             for i in range(rows * cols):
-                if np.isfinite(dist[i]):
+                r, c = i // cols, i % cols
+                if free[r, c] and np.isfinite(dist[i]) and not free[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2].all():
                     heap.append((dist[i], i))
             heapq.heapify(heap)
         else:
