@@ -28,9 +28,9 @@ def camera_pose(base_in_world: Pose3, mount: Pose3) -> Pose3:
 
 
 def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_range: float = 10.0,
-           step: float = 0.2, people=None):
-    """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8) seen at time ``t``, with the
-    people at ``people`` (n, 2), or where their routes put them at ``t``."""
+           step: float = 0.2, people=None, colour: bool = True):
+    """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8 or None without ``colour``)
+    seen at time ``t``, with the people at ``people`` (n, 2), or where their routes put them at ``t``."""
     d = np.ascontiguousarray(_pixel_rays(k) @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
     o = np.asarray(optical_in_world.translation, dtype=np.float64)
     grid, x0, y0, res = world.height_grid()
@@ -40,8 +40,8 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     n = d.shape[0]
     best_t = np.empty(n)
     kind = np.empty(n, dtype=np.uint8)
-    _cast(o, d, grid, x0, y0, res, step, max_range, boxes, TENT_HEIGHT, people, people_base, PERSON_RADIUS,
-          PERSON_HEIGHT, best_t, kind)
+    _cast(o, d, grid, world.highest_ground(), x0, y0, res, step, max_range, boxes, TENT_HEIGHT, people,
+          people_base, PERSON_RADIUS, PERSON_HEIGHT, best_t, kind)
 
     found = kind != _SKY
     label = np.full(n, ADE["sky"], dtype=np.uint8)
@@ -52,11 +52,13 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
         p = o + best_t[ground, None] * d[ground]
         label[ground] = world.ground_class(p[:, 0], p[:, 1])
     depth = np.where(found, best_t, np.nan).astype(np.float32)
+    shape = (k.height, k.width)
+    if not colour:
+        return depth.reshape(shape), label.reshape(shape), None
     rgb = _PALETTE[label]
     hit_xy = o[:2] + np.where(found, best_t, 0.0)[:, None] * d[:, :2]
     texture = 0.85 + 0.15 * np.sin(7.0 * hit_xy[:, 0]) * np.cos(5.0 * hit_xy[:, 1])
     rgb[found] *= texture[found, None]
-    shape = (k.height, k.width)
     return depth.reshape(shape), label.reshape(shape), np.clip(rgb, 0, 255).astype(np.uint8).reshape(shape + (3,))
 
 
@@ -87,7 +89,7 @@ def _height(grid, x0, y0, res, x, y):
 
 
 @jit
-def _cast(o, d, grid, x0, y0, res, step, max_range, boxes, box_top, people, people_base, radius, height,
+def _cast(o, d, grid, highest, x0, y0, res, step, max_range, boxes, box_top, people, people_base, radius, height,
           best_t, kind):
     """Per ray: the nearest of the ground (marched every ``step``, interpolated to the crossing), the wall
     boxes (slab test) and the people (vertical cylinders); no hit within ``max_range`` is sky."""
@@ -99,6 +101,8 @@ def _cast(o, d, grid, x0, y0, res, step, max_range, boxes, box_top, people, peop
         gap_before = o[2] - _height(grid, x0, y0, res, o[0], o[1])
         for s in range(1, n_steps):
             ts = s * step
+            if dz >= 0.0 and o[2] + ts * dz > highest:
+                break  # above every hill and still climbing: it never meets the ground
             gap = o[2] + ts * dz - _height(grid, x0, y0, res, o[0] + ts * dx, o[1] + ts * dy)
             if gap <= 0.0:
                 best = (s - 1) * step + gap_before / max(gap_before - gap, 1e-9) * step

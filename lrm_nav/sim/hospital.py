@@ -237,9 +237,12 @@ class World:
         return h, gx, gy
 
     def ground_at(self, x: float, y: float) -> tuple[float, float, float]:
-        """(height, dh/dx, dh/dy) of the ground at one point, as floats."""
-        h, gx, gy = self.ground(np.array([x]), np.array([y]))
-        return float(h[0]), float(gx[0]), float(gy[0])
+        """(height, dh/dx, dh/dy) of the ground at one point, as floats (the same hills as ``ground``)."""
+        h = gx = gy = 0.0
+        for hill in self.hills:
+            a, b, c = hill.height_and_gradient(float(x), float(y))
+            h, gx, gy = h + a, gx + b, gy + c
+        return h, gx, gy
 
     def height_grid(self):
         """(heights float32 (rows, cols), x0, y0, resolution): the ground on a 0.1 m grid reaching 12 m
@@ -252,6 +255,12 @@ class World:
             X, Y = np.meshgrid(gx, gy)
             self._height_grid = (self.ground(X, Y)[0].astype(np.float32), float(gx[0]), float(gy[0]), res)
         return self._height_grid
+
+    def highest_ground(self) -> float:
+        """The highest point of the camera height grid (m)."""
+        if getattr(self, "_highest", None) is None:
+            self._highest = float(self.height_grid()[0].max())
+        return self._highest
 
     def height_at(self, x, y) -> np.ndarray:
         """Ground height at points (x, y) from the 0.1 m grid of it, bilinear: fast, for the cameras."""

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 from lrm_nav.core.q500m import Footprint
@@ -9,13 +12,17 @@ from lrm_nav.core.q500m import Footprint
 
 def outline_points(pose, footprint: Footprint = Footprint(), spacing: float = 0.05) -> np.ndarray:
     """Points every ``spacing`` m along the chair's (unpadded) outline at ``pose`` (x, y, yaw)."""
-    corners = footprint.corners(*pose)
-    pts = []
-    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
-        n = max(2, int(np.ceil(np.hypot(*(b - a)) / spacing)))
-        t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None]
-        pts.append(a + t * (b - a))
-    return np.vstack(pts)
+    local = _outline(footprint, spacing)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.stack([pose[0] + c * local[:, 0] - s * local[:, 1], pose[1] + s * local[:, 0] + c * local[:, 1]],
+                    axis=1)
+
+
+@functools.lru_cache(maxsize=8)
+def _outline(footprint: Footprint, spacing: float) -> np.ndarray:
+    from lrm_nav.core.mppi.critics import footprint_outline
+
+    return footprint_outline(footprint, spacing)
 
 
 def clearance(pose, boxes, people, person_radius: float, footprint: Footprint = Footprint()) -> float:

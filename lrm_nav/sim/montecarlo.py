@@ -174,7 +174,7 @@ def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, ke
         if t >= next_frame:
             for camera in cameras.values():
                 depth, labels, _ = render(world, camera_pose(base, camera.mount), intrinsics, t,
-                                          people=crowd.positions())
+                                          people=crowd.positions(), colour=False)
                 terrain.add_frame(camera, labels, depth, intrinsics, base, t)
                 dynamic.add_frame(camera, depth, intrinsics, base, t)
             next_frame += settings.camera_period

@@ -47,21 +47,19 @@ class FootprintCostMap:
         mu = np.asarray(mu, dtype=np.float32)
         # Unknown cells (NaN) are not known to be safe: off the known map.
         lethal_cells = ~(mu < lethal)
-        padded = np.pad(np.nan_to_num(mu, nan=1.0), 1, mode="edge")
         rows, cols = mu.shape
-        near = np.max([padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
-                       for dr in (-1, 0, 1) for dc in (-1, 0, 1)], axis=0)
-        fine_risk = np.repeat(np.repeat(near, FINE, axis=0), FINE, axis=1)
         self.fine_resolution = geometry.resolution / FINE
         self.footprint = footprint
+        # A border all round: a lookup clipped into it is off the known map, deeper than any clearance.
+        table = np.full((rows * FINE + 2, cols * FINE + 2), OFF_MAP, dtype=np.float32)
         # The lethal squares on the fine grid, for the exact outline test of a chair already too close.
-        self.lethal_fine = np.pad(np.repeat(np.repeat(lethal_cells, FINE, axis=0), FINE, axis=1), 1,
-                                  constant_values=True).reshape(-1)
+        lethal_fine = np.ones(table.shape, dtype=bool)
+        _fill_fine(mu, lethal_cells, FINE, table, lethal_fine)
         if lethal_cells.any():
             _stamp_clearance(lethal_cells, FINE, np.float32(self.fine_resolution), np.float32(self.radius),
-                             fine_risk)
-        # A border all round: a lookup clipped into it is off the known map, deeper than any clearance.
-        self.table = np.pad(fine_risk, 1, constant_values=OFF_MAP).astype(np.float32).reshape(-1)
+                             table[1:-1, 1:-1])
+        self.table = table.reshape(-1)
+        self.lethal_fine = lethal_fine.reshape(-1)
         self._stride = cols * FINE + 2
         self._max_u, self._max_v = cols * FINE + 1, rows * FINE + 1
         self._x0 = geometry.origin_x - self.fine_resolution
@@ -99,6 +97,24 @@ class FootprintCostMap:
         out = np.empty(x.shape, dtype=np.int32)
         _outline_count(x, y, cos, sin, values, self._scaled(self._outline), self.lethal_fine, *self._frame(), out)
         return out
+
+
+@jit
+def _fill_fine(mu, lethal, fine, table, lethal_fine):
+    """Inside the one-cell border: each fine cell takes the highest risk in the 3 x 3 map cells round its
+    own (NaN counted as 1; the map's edge repeated), and whether its map cell is lethal."""
+    rows, cols = mu.shape
+    for r in range(rows):
+        for c in range(cols):
+            near = np.float32(0.0)
+            for rr in range(max(r - 1, 0), min(r + 2, rows)):
+                for cc in range(max(c - 1, 0), min(c + 2, cols)):
+                    value = mu[rr, cc]
+                    near = max(near, np.float32(1.0) if np.isnan(value) else value)
+            for i in range(fine):
+                for j in range(fine):
+                    table[1 + r * fine + i, 1 + c * fine + j] = near
+                    lethal_fine[1 + r * fine + i, 1 + c * fine + j] = lethal[r, c]
 
 
 @jit

@@ -8,7 +8,6 @@ The same search gives the cost-to-go from every cell, which MPPI's terminal term
 
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,27 +140,72 @@ def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: 
 
 
 @jit
+def _push(keys, items, size, key, item):
+    """Binary min-heap on arrays: add (key, item); returns the new size."""
+    i = size
+    keys[i], items[i] = key, item
+    while i > 0:
+        parent = (i - 1) // 2
+        if keys[parent] <= keys[i]:
+            break
+        keys[parent], keys[i] = keys[i], keys[parent]
+        items[parent], items[i] = items[i], items[parent]
+        i = parent
+    return size + 1
+
+
+@jit
+def _pop(keys, items, size):
+    """Removes the smallest key: returns (its item, the new size)."""
+    top = items[0]
+    size -= 1
+    keys[0], items[0] = keys[size], items[size]
+    i = 0
+    while True:
+        left, smallest = 2 * i + 1, i
+        if left < size and keys[left] < keys[smallest]:
+            smallest = left
+        if left + 1 < size and keys[left + 1] < keys[smallest]:
+            smallest = left + 1
+        if smallest == i:
+            return top, size
+        keys[smallest], keys[i] = keys[i], keys[smallest]
+        items[smallest], items[i] = items[i], items[smallest]
+        i = smallest
+
+
+@jit
 def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards):
     """Dijkstra from ``goal`` (a flat index) over the 8-connected free cells; a step between cells a and b
     costs its length * (1 + (extra_a + extra_b) / 2). Then the blocked cells are filled from the
     free ones, their steps costing ``blocked_factor`` times more. ``dist``: cost to the goal; ``towards``:
     the neighbour one step closer (-1 at the goal and where unreachable)."""
     rows, cols = free.shape
+    n = rows * cols
     diagonal = resolution * np.sqrt(2.0)
+    # Lazy insertion: a cell is pushed once per improvement, at most once per neighbour (8) plus its seed.
+    keys = np.empty(9 * n + 1)
+    items = np.empty(9 * n + 1, dtype=np.int64)
     for blocked_pass in (False, True):
-        done = np.zeros(rows * cols, dtype=np.bool_)
-        heap = [(0.0, goal)]
+        done = np.zeros(n, dtype=np.bool_)
+        size = 0
         if blocked_pass:  # seeded with the free cells that border blocked ones
-            heap.pop()
-            for i in range(rows * cols):
-                r, c = i // cols, i % cols
-                if free[r, c] and np.isfinite(dist[i]) and not free[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2].all():
-                    heap.append((dist[i], i))
-            heapq.heapify(heap)
+            for r in range(rows):
+                for c in range(cols):
+                    i = r * cols + c
+                    if not (free[r, c] and np.isfinite(dist[i])):
+                        continue
+                    border = False
+                    for rr in range(max(r - 1, 0), min(r + 2, rows)):
+                        for cc in range(max(c - 1, 0), min(c + 2, cols)):
+                            border |= not free[rr, cc]
+                    if border:
+                        size = _push(keys, items, size, dist[i], i)
         else:
             dist[goal] = 0.0
-        while len(heap) > 0:
-            _, cell = heapq.heappop(heap)
+            size = _push(keys, items, size, 0.0, goal)
+        while size > 0:
+            cell, size = _pop(keys, items, size)
             if done[cell]:
                 continue
             done[cell] = True
@@ -182,7 +226,7 @@ def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards):
                     if d + cost < dist[other]:
                         dist[other] = d + cost
                         towards[other] = cell
-                        heapq.heappush(heap, (d + cost, other))
+                        size = _push(keys, items, size, d + cost, other)
 
 
 @jit
