@@ -30,10 +30,17 @@ mppi_controller:
     # Stop (zero command) when the fused map or the pose is older than this (s).
     map_timeout: 0.5
     odom_timeout: 0.5
-    # The global route (beyond the paper): Dijkstra over slope + static with the fused window on top.
+    # The global route (beyond the paper): Dijkstra from the goal over slope + static with the fused window
+    # on top; the same search gives the cost-to-go from every cell.
     route_risk_weight: 10.0   # a metre through risk mu costs 1 + 10 * mu metres
+    route_clearance_weight: 3.0     # ... plus up to 3 more next to lethal cells, fading out over
+    route_clearance_distance: 0.9   # 0.9 m: routes keep to the middle of passages and meet doors square on
     route_method: noisy_or    # how the precomputed layers combine for the route
     replan_period: 1.0
-    lookahead: 0.0            # m along the route MPPI aims at; 0: the horizon's reach (v_max * H * dt)
+    # MPPI's terminal distance and heading read the route's cost-to-go (the distance to the goal round walls
+    # and through doors) rather than the straight line to a lookahead point, which cut corners into door
+    # jambs in the Monte-Carlo study; false: the lookahead point as before.
+    terminal_cost_to_go: true
+    lookahead: 0.0            # with terminal_cost_to_go false: m along the route MPPI aims at; 0: v_max * H * dt
     seed: 0
     noise_bank: 16384         # pre-drawn noise sequences; 0 draws fresh noise every cycle

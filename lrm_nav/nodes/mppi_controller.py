@@ -49,6 +49,9 @@ class MPPIControllerNode(Node):
         self.declare_parameter("route_method", "noisy_or")
         self.declare_parameter("replan_period", 1.0)
         self.declare_parameter("lookahead", 0.0)  # 0: the horizon's reach
+        self.declare_parameter("route_clearance_weight", 3.0)
+        self.declare_parameter("route_clearance_distance", 0.9)
+        self.declare_parameter("terminal_cost_to_go", True)
         self.declare_parameter("world_frame", "map")
         self.declare_parameter("use_stamped_cmd_vel", False)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
@@ -64,7 +67,14 @@ class MPPIControllerNode(Node):
                 mppi=mppi, footprint=footprint, goal_tolerance=float(p("goal_tolerance")),
                 lethal_cost=float(p("lethal_cost")), route_risk_weight=float(p("route_risk_weight")),
                 route_method=p("route_method"), replan_period=float(p("replan_period")),
-                lookahead=float(p("lookahead")) or None)
+                lookahead=float(p("lookahead")) or None,
+                route_clearance_weight=float(p("route_clearance_weight")),
+                route_clearance_distance=float(p("route_clearance_distance")),
+                terminal_cost_to_go=bool(p("terminal_cost_to_go")))
+            if settings.route_clearance_weight < 0.0 or not settings.route_clearance_distance > 0.0:
+                raise ValueError("route_clearance_weight must not be negative and route_clearance_distance "
+                                 f"must be positive, got {settings.route_clearance_weight}, "
+                                 f"{settings.route_clearance_distance}")
             if not 0.0 < settings.lethal_cost <= 100.0:
                 raise ValueError(f"lethal_cost must be in (0, 100], got {settings.lethal_cost}")
             for name in ("rate", "map_timeout", "odom_timeout", "goal_tolerance"):

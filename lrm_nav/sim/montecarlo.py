@@ -62,9 +62,29 @@ class RunSettings:
 
 
 def _zone_point(world: World, zone: str, rng) -> tuple:
+    """A random point in the middle of a zone where a chair can stand: no slope patch steeper than
+    ``STANDING_SLOPE_DEG`` within ``STANDING_ROOM`` m (a patient is not met on a 20 degree bank)."""
     z = world.layout["zones"][zone]
-    return (float(z["center"][0] + rng.uniform(-0.3, 0.3) * z["size"][0]),
-            float(z["center"][1] + rng.uniform(-0.3, 0.3) * z["size"][1]))
+    for _ in range(100):
+        point = (float(z["center"][0] + rng.uniform(-0.3, 0.3) * z["size"][0]),
+                 float(z["center"][1] + rng.uniform(-0.3, 0.3) * z["size"][1]))
+        if _standable(world, point):
+            return point
+    return float(z["center"][0]), float(z["center"][1])
+
+
+STANDING_SLOPE_DEG = 15.0
+STANDING_ROOM = 1.2
+
+
+def _standable(world: World, point) -> bool:
+    angles = np.linspace(0.0, 2.0 * math.pi, 12, endpoint=False)
+    for r in (0.0, STANDING_ROOM / 2.0, STANDING_ROOM):
+        for a in angles[: 1 if r == 0.0 else None]:
+            _, gx, gy = world.ground_at(point[0] + r * math.cos(a), point[1] + r * math.sin(a))
+            if math.degrees(math.atan(math.hypot(gx, gy))) >= STANDING_SLOPE_DEG:
+                return False
+    return True
 
 
 def make_trials(runs: int, densities, seed: int = 0) -> list[Trial]:

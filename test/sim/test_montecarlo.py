@@ -2,11 +2,16 @@
 
 import csv
 import math
+import subprocess
+from pathlib import Path
 
 import numpy as np
 
-from lrm_nav.sim.montecarlo import PROFILES, Trial, make_trials, run_trial
+from lrm_nav.sim.montecarlo import METHODS, PROFILES, Trial, make_trials, run_trial
 from lrm_nav.sim.study import FIELDS, main, paired, read_runs, summarise
+
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_trials_are_paired_and_reproducible():
@@ -70,3 +75,33 @@ def test_resume_skips_what_is_done(tmp_path):
                  "--out", str(out), "--workers", "1"]) == 0
     assert len(read_runs(out / "runs.csv")) == len(rows)  # nothing was run again
     assert (out / "table.md").read_text().count("|") > 50 and (out / "metrics.png").exists()
+
+
+RANGES = {"SPL": (0.0, 1.0), "Obstacle clearance (m)": (0.0, 5.0), "Collision Rate (%)": (0.0, 100.0),
+          "Collisions": (1.0, 1000.0), "High-Risk Zone Entry Rate (%)": (0.0, 100.0),
+          "Conditional Peak Risk": (0.3, 1.0)}
+
+
+def test_quick_study_end_to_end(tmp_path):
+    """scripts/montecarlo --quick as README gives it: 5 worlds per density, 4 methods, 60 real runs."""
+    out = tmp_path / "quick"
+    done = subprocess.run([str(ROOT / "scripts" / "montecarlo"), "--quick", "--out", str(out)],
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    runs = read_runs(out / "runs.csv")
+    assert len(runs) == 60 and {r["method"] for r in runs} == set(METHODS)
+    assert all(0.0 <= r["spl"] <= 1.0 and r["clearance_m"] >= 0.0 and r["time_s"] > 0.0 for r in runs)
+    assert sum(r["success"] for r in runs) >= 30  # most missions are reached
+    with (out / "table.csv").open() as f:
+        table = list(csv.reader(f))
+    assert table[0] == ["Metric", "rho", "No risk", "Noisy-OR", "Max", "Log-odds"]
+    assert len(table) == 1 + 6 * 3 and all(len(line) == 6 for line in table)
+    for name, rho, *cells in table[1:]:
+        low, high = RANGES[name]
+        for cell in cells:
+            if cell == "—":  # no run had a contact / an entry: the conditional mean is undefined
+                assert name in ("Collisions", "Conditional Peak Risk")
+                continue
+            value = float(cell.split(" ± ")[0])
+            assert math.isfinite(value) and low <= value <= high, (name, rho, cell)
+    assert (out / "metrics.png").stat().st_size > 10_000 and (out / "table.md").exists()

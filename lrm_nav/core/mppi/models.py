@@ -14,6 +14,25 @@ from lrm_nav.core.compiled import jit
 
 
 @jit
+def _perturb(noise, sigma, nominal, out):
+    # out = nominal + sigma * noise, column 0 the nominal itself, column 1 zero (braking to a stop).
+    h, k = noise.shape
+    for t in range(h):
+        for j in range(k):
+            out[t, j] = nominal[t] + sigma * noise[t, j]
+        out[t, 0] = nominal[t]
+        out[t, 1] = 0.0
+
+
+def perturbed(noise: np.ndarray, sigma: float, nominal: np.ndarray) -> np.ndarray:
+    """(h, k) control samples: ``nominal`` (h,) plus ``sigma`` times ``noise`` (h, k) of standard normals;
+    sample 0 is the nominal sequence unchanged and sample 1 all zeros (a stop)."""
+    out = np.empty(noise.shape, dtype=np.float32)
+    _perturb(noise, np.float32(sigma), np.ascontiguousarray(nominal, dtype=np.float32), out)
+    return out
+
+
+@jit
 def _rate_limit(u, start, low, high, max_step):
     h, k = u.shape
     raw_before = np.full(k, start, dtype=u.dtype)

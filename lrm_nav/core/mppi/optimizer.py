@@ -14,7 +14,7 @@ import numpy as np
 
 from lrm_nav.core.mppi.critics import (BLOCKED, OFF_MAP, CriticData, FootprintCostMap, HeadingCritic,
                                        RiskCritic, RouteCritic, TerminalDistanceCritic)
-from lrm_nav.core.mppi.models import Rollout, rate_limit, rollout
+from lrm_nav.core.mppi.models import Rollout, perturbed, rate_limit, rollout
 
 
 @dataclass
@@ -108,12 +108,8 @@ class MPPIOptimizer:
         """Feasible control samples v, w, each (h, k): column 0 the warm start, column 1 braking to a stop."""
         s = self.settings
         noise = self._noise()
-        v = noise[0] * np.float32(s.sigma_v)
-        v += self.nominal[:, 0:1]
-        w = noise[1] * np.float32(s.sigma_w)
-        w += self.nominal[:, 1:2]
-        v[:, 0], w[:, 0] = self.nominal[:, 0], self.nominal[:, 1]
-        v[:, 1] = w[:, 1] = 0.0
+        v = perturbed(noise[0], s.sigma_v, self.nominal[:, 0])
+        w = perturbed(noise[1], s.sigma_w, self.nominal[:, 1])
         v = rate_limit(v, current[0], s.v_min, s.v_max, s.accel * s.dt)
         w = rate_limit(w, current[1], -s.w_max, s.w_max, s.yaw_accel * s.dt)
         return v, w

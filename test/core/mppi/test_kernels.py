@@ -8,7 +8,7 @@ import pytest
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.critics import BLOCKED, OFF_MAP, FootprintCostMap, RouteField, footprint_outline
-from lrm_nav.core.mppi.models import rate_limit, rollout
+from lrm_nav.core.mppi.models import perturbed, rate_limit, rollout
 from lrm_nav.core.q500m import Footprint
 
 RNG = np.random.default_rng(7)
@@ -29,6 +29,15 @@ def test_rate_limit_matches_the_definition_and_respects_every_limit():
     steps = np.diff(np.vstack([np.full((1, 50), 0.2, np.float32), out]), axis=0)
     assert np.abs(steps).max() <= 0.05 + 1e-6
     assert np.ptp(out[-1]) > 0.3  # the speed wanders over its range within the horizon
+
+
+def test_perturbed_samples_keep_the_nominal_and_a_stop():
+    noise = RNG.standard_normal((10, 6)).astype(np.float32)
+    nominal = np.linspace(0.1, 0.5, 10).astype(np.float32)
+    u = perturbed(noise, 0.2, nominal)
+    np.testing.assert_allclose(u[:, 2:], nominal[:, None] + 0.2 * noise[:, 2:], atol=1e-6)
+    np.testing.assert_array_equal(u[:, 0], nominal)
+    assert not u[:, 1].any()
 
 
 def test_rollout_is_explicit_euler_step_by_step():
