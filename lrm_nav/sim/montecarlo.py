@@ -10,6 +10,7 @@ people and mission for every method.
 
 from __future__ import annotations
 
+import functools
 import math
 import zlib
 from dataclasses import asdict, dataclass
@@ -149,15 +150,25 @@ def shortest_path_length(world: World, site: GridGeometry, static: np.ndarray, s
     return float(np.hypot(*np.diff(pts, axis=0).T).sum())
 
 
-def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, keep_path: bool = False,
-              max_time: float = 0.0) -> dict:
-    """Drive one trial with ``method``; returns its record (metrics, and the path if asked)."""
-    settings = settings or RunSettings()
+@functools.lru_cache(maxsize=2)
+def trial_setting(trial: Trial):
+    """(world, site grid, slope, static, ground-truth risk, l of SPL): what every method's run of a trial
+    shares, built once per trial and process (the study hands a worker all methods of a trial together).
+    The arrays are read-only: no run may change what the next one starts from."""
     world = generate_world(trial.world_seed, trial.rho)
     site = site_grid(world)
     slope, static = precomputed_layers(world, site)
     truth = world.true_risk(site)
-    optimal = shortest_path_length(world, site, static, trial.start, trial.goal)
+    for layer in (slope, static, truth):
+        layer.setflags(write=False)
+    return world, site, slope, static, truth, shortest_path_length(world, site, static, trial.start, trial.goal)
+
+
+def run_trial(trial: Trial, method: str, settings: RunSettings | None = None, keep_path: bool = False,
+              max_time: float = 0.0) -> dict:
+    """Drive one trial with ``method``; returns its record (metrics, and the path if asked)."""
+    settings = settings or RunSettings()
+    world, site, slope, static, truth, optimal = trial_setting(trial)
     envelope = Envelope()
     gate = CommandGate(envelope, 0.5)
     chair = SimulatedChair(world.scenario(), trial.start)

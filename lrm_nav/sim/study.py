@@ -98,8 +98,9 @@ def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples
                 continue
             line = [f"{rho:g}", LABELS.get(method, method)]
             for key in ("spl", "clearance_m", "collisions", "peak_risk"):
+                # In trial order, so the bootstrap does not depend on the order runs finished in.
                 diffs = [by_key[(reference, rho, i)][key] - by_key[(method, rho, i)][key]
-                         for (m, r, i) in by_key if m == method and r == rho and (reference, rho, i) in by_key]
+                         for (m, r, i) in sorted(by_key) if m == method and r == rho and (reference, rho, i) in by_key]
                 if not diffs:
                     line.append("—")
                     continue
@@ -203,7 +204,9 @@ def main(argv=None) -> int:
         if new_file:
             writer.writeheader()
         with get_context("spawn").Pool(max(1, args.workers)) as pool:
-            for i, record in enumerate(pool.imap_unordered(_job, jobs), start=1):
+            # A worker takes all methods of a trial at once, and builds the trial's world only once.
+            chunk = max(1, len(args.methods))
+            for i, record in enumerate(pool.imap_unordered(_job, jobs, chunksize=chunk), start=1):
                 writer.writerow(record)
                 f.flush()  # an interrupted study loses nothing
                 progress(i, len(jobs), start)
