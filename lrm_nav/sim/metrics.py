@@ -2,27 +2,20 @@
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
 
+from lrm_nav.core.mppi.critics import footprint_outline
 from lrm_nav.core.q500m import Footprint
 
 
 def outline_points(pose, footprint: Footprint = Footprint(), spacing: float = 0.05) -> np.ndarray:
     """Points every ``spacing`` m along the chair's (unpadded) outline at ``pose`` (x, y, yaw)."""
-    local = _outline(footprint, spacing)
+    local = footprint_outline(footprint, spacing)
     c, s = math.cos(pose[2]), math.sin(pose[2])
     return np.stack([pose[0] + c * local[:, 0] - s * local[:, 1], pose[1] + s * local[:, 0] + c * local[:, 1]],
                     axis=1)
-
-
-@functools.lru_cache(maxsize=8)
-def _outline(footprint: Footprint, spacing: float) -> np.ndarray:
-    from lrm_nav.core.mppi.critics import footprint_outline
-
-    return footprint_outline(footprint, spacing)
 
 
 def clearance(pose, boxes, people, person_radius: float, footprint: Footprint = Footprint()) -> float:

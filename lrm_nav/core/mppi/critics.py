@@ -7,6 +7,7 @@ footprint touches a lethal cell or leaves the known map marked as a collision.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -64,10 +65,10 @@ class FootprintCostMap:
         self._max_u, self._max_v = cols * FINE + 1, rows * FINE + 1
         self._x0 = geometry.origin_x - self.fine_resolution
         self._y0 = geometry.origin_y - self.fine_resolution
-        self._outline = footprint_outline(footprint)
-
-    def _scaled(self, points: np.ndarray) -> np.ndarray:
-        return (np.asarray(points, dtype=np.float32) / np.float32(self.fine_resolution)).astype(np.float32)
+        # Circle offsets and outline points in fine cells, as the compiled lookups take them.
+        inv = np.float32(1.0 / self.fine_resolution)
+        self._fine_offsets = (self.offsets * inv).astype(np.float32)
+        self._fine_outline = (footprint_outline(footprint) * inv).astype(np.float32)
 
     def _frame(self):
         inv = np.float32(1.0 / self.fine_resolution)
@@ -77,11 +78,9 @@ class FootprintCostMap:
     def footprint_values(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, cos=None, sin=None) -> np.ndarray:
         """Per pose (2-D arrays, e.g. (h, k)), the highest table value over the footprint's circles.
         ``cos``/``sin`` of ``yaw`` may be passed when the caller has them (a rollout does)."""
-        x, y = _as_2d(x), _as_2d(y)
-        cos = _as_2d(np.cos(yaw) if cos is None else cos)
-        sin = _as_2d(np.sin(yaw) if sin is None else sin)
+        x, y, cos, sin = _poses(x, y, yaw, cos, sin)
         out = np.empty(x.shape, dtype=np.float32)
-        _circles_max(x, y, cos, sin, self._scaled(self.offsets), self.table, *self._frame(), out)
+        _circles_max(x, y, cos, sin, self._fine_offsets, self.table, *self._frame(), out)
         return out
 
     def outline_hits(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, cos=None, sin=None,
@@ -90,13 +89,30 @@ class FootprintCostMap:
         5 cm, lie in a lethal square or off the map. Exact at the fine grid; costlier than the circles.
         ``values`` (the poses' ``footprint_values``) skips the poses whose circles are clear: the circles
         cover the outline, so none of its points can be in a lethal square there."""
-        x, y = _as_2d(x), _as_2d(y)
-        cos = _as_2d(np.cos(yaw) if cos is None else cos)
-        sin = _as_2d(np.sin(yaw) if sin is None else sin)
+        x, y, cos, sin = _poses(x, y, yaw, cos, sin)
         values = np.full(x.shape, BLOCKED, np.float32) if values is None else _as_2d(values)
         out = np.empty(x.shape, dtype=np.int32)
-        _outline_count(x, y, cos, sin, values, self._scaled(self._outline), self.lethal_fine, *self._frame(), out)
+        _outline_count(x, y, cos, sin, values, self._fine_outline, self.lethal_fine, *self._frame(), out)
         return out
+
+    def collisions(self, r, start_depth: float = -1.0, start_hits: int = 0, values=None) -> np.ndarray:
+        """(k,) whether each rollout ``r`` (a models.Rollout, (h, k)) collides: a circle within reach of a
+        lethal cell or off the map at any step; or, for a chair already inside a clearance
+        (``start_depth`` >= 0, the map changed under it), more of its real outline in lethal cells than the
+        ``start_hits`` there now, or off the map. ``values``: the rollout's footprint_values, if known."""
+        values = self.footprint_values(r.x, r.y, r.yaw, r.cos, r.sin) if values is None else values
+        deepest = values.max(axis=0)
+        if start_depth < 0.0:
+            return deepest >= BLOCKED
+        # The circles cannot tell a way out from a way in: the real outline is tested exactly.
+        hits = self.outline_hits(r.x, r.y, r.yaw, r.cos, r.sin, values)
+        return (hits > start_hits).any(axis=0) | (deepest >= OFF_MAP)
+
+
+def _poses(x, y, yaw, cos, sin):
+    """x, y, cos(yaw), sin(yaw) as 2-D float32 arrays (cos/sin computed unless given)."""
+    return (_as_2d(x), _as_2d(y), _as_2d(np.cos(yaw) if cos is None else cos),
+            _as_2d(np.sin(yaw) if sin is None else sin))
 
 
 @jit
@@ -257,11 +273,7 @@ def _cell_values(table, x0, y0, inv, x, y, outside, out):
 class CriticData:
     """What the critics share in one cycle (Nav2's CriticData): the batch and the goal."""
 
-    x: np.ndarray  # (h, k) poses after each step, time-major
-    y: np.ndarray
-    yaw: np.ndarray
-    cos: np.ndarray  # (h, k) of yaw
-    sin: np.ndarray
+    rollout: object  # models.Rollout: x, y, yaw, cos, sin, each (h, k), time-major
     costmap: FootprintCostMap
     target: tuple  # (x, y): what the terminal terms aim at (a point on the route, or the goal)
     footprint_risk: np.ndarray | None = None  # (h, k), filled by RiskCritic
@@ -271,6 +283,28 @@ class CriticData:
     route: RouteField | None = None
     # The route planner's cost-to-go (then ``target`` is the goal): the terminal terms read it.
     cost_to_go: object | None = None
+    _near_goal: tuple | None = None
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.rollout.x
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.rollout.y
+
+    @property
+    def yaw(self) -> np.ndarray:
+        return self.rollout.yaw
+
+    def near_goal(self):
+        """(cost-to-go at p_H, weight of the straight-to-goal terms: 1 at the goal, 0 beyond NEAR_GOAL);
+        read once per cycle for the terminal critics that share it."""
+        if self._near_goal is None:
+            value = self.cost_to_go.lookup(self.x[-1], self.y[-1])
+            weight = np.clip(np.float32(2.0) - value * np.float32(2.0 / NEAR_GOAL), 0.0, 1.0).astype(np.float32)
+            self._near_goal = (value, weight)
+        return self._near_goal
 
 
 class RiskCritic:
@@ -283,19 +317,12 @@ class RiskCritic:
     INTRUSION = np.float32(200.0)
 
     def score(self, data: CriticData) -> np.ndarray:
-        values = data.costmap.footprint_values(data.x, data.y, data.yaw, data.cos, data.sin)
-        deepest = values.max(axis=0)
-        if data.start_depth < 0.0:
-            data.collision = deepest >= BLOCKED
-            extra = 0.0
-        else:
-            # Already inside a clearance (the map changed under the chair): the circles cannot tell a way
-            # out from a way in, so the real outline is tested exactly: no rollout may put more of it in
-            # lethal cells than is there now (none, unless a new obstacle appeared on the chair), and it
-            # pays to stay inside.
-            hits = data.costmap.outline_hits(data.x, data.y, data.yaw, data.cos, data.sin, values)
-            data.collision = (hits > data.start_hits).any(axis=0) | (deepest >= OFF_MAP)
-            extra = self.INTRUSION * np.maximum(values - BLOCKED, 0.0).sum(axis=0)
+        r = data.rollout
+        values = data.costmap.footprint_values(r.x, r.y, r.yaw, r.cos, r.sin)
+        # Already inside a clearance (the map changed under the chair), the outline is tested exactly and it
+        # pays to get out: no rollout may put more of the chair in lethal cells than is there now.
+        data.collision = data.costmap.collisions(r, data.start_depth, data.start_hits, values)
+        extra = 0.0 if data.start_depth < 0.0 else self.INTRUSION * np.maximum(values - BLOCKED, 0.0).sum(axis=0)
         data.footprint_risk = np.minimum(values, np.float32(1.0), out=values)
         return np.float32(self.weight) * data.footprint_risk.sum(axis=0) + extra
 
@@ -303,12 +330,6 @@ class RiskCritic:
 # Within this cost-to-go (m) of the goal, the terminal terms blend into the paper's straight distance and
 # bearing to the goal point itself (the field is coarse there: its cells are 0.3 m).
 NEAR_GOAL = 1.0
-
-
-def _near_goal_weight(data: "CriticData"):
-    """(cost-to-go at p_H, weight of the straight-to-goal terms: 1 at the goal, 0 beyond NEAR_GOAL)."""
-    value = data.cost_to_go.lookup(data.x[-1], data.y[-1])
-    return value, np.clip(np.float32(2.0) - value * np.float32(2.0 / NEAR_GOAL), 0.0, 1.0).astype(np.float32)
 
 
 class TerminalDistanceCritic:
@@ -324,7 +345,7 @@ class TerminalDistanceCritic:
         direct = np.hypot(data.x[-1] - np.float32(data.target[0]), data.y[-1] - np.float32(data.target[1]))
         if data.cost_to_go is None:
             return np.float32(self.weight) * direct
-        value, near = _near_goal_weight(data)
+        value, near = data.near_goal()
         return np.float32(self.weight) * (near * direct + (np.float32(1.0) - near) * value)
 
 
@@ -344,7 +365,7 @@ class HeadingCritic:
         to_target = np.where(np.hypot(dx, dy) > self.near, error * error, np.float32(0.0))
         if data.cost_to_go is None:
             return np.float32(self.weight) * to_target
-        _, near = _near_goal_weight(data)
+        _, near = data.near_goal()
         along = wrap_angle(data.cost_to_go.heading_at(data.x[-1], data.y[-1]) - data.yaw[-1])
         return np.float32(self.weight) * (near * to_target + (np.float32(1.0) - near) * along * along)
 
@@ -362,15 +383,18 @@ class RouteCritic:
         return np.float32(self.weight) * data.route.lookup(data.x, data.y).mean(axis=0)
 
 
+@functools.lru_cache(maxsize=8)
 def footprint_outline(footprint: Footprint, spacing: float = 0.05) -> np.ndarray:
-    """(n, 2) points every ``spacing`` m along the chair's real (unpadded) outline, in base_link."""
-    hl, hw = footprint.length / 2.0, footprint.width / 2.0
-    corners = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]]) + [footprint.x_offset, 0.0]
+    """(n, 2) points every ``spacing`` m along the chair's real (unpadded) outline, in base_link (read-only:
+    one array per footprint, shared)."""
+    corners = footprint.corners(0.0, 0.0, 0.0)
     pts = []
     for a, b in zip(corners, np.roll(corners, -1, axis=0)):
         n = max(2, int(np.ceil(np.hypot(*(b - a)) / spacing)))
         pts.append(a + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b - a))
-    return np.vstack(pts)
+    outline = np.vstack(pts)
+    outline.setflags(write=False)
+    return outline
 
 
 def lethal_from_percent(lethal_cost: float) -> float:

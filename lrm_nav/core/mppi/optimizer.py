@@ -118,8 +118,8 @@ class MPPIOptimizer:
               start_hits=0):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
         r = rollout(state, v, w, self.settings.dt)
-        data = CriticData(r.x, r.y, r.yaw, r.cos, r.sin, costmap, target, start_depth=start_depth,
-                          start_hits=start_hits, route=self.route_field, cost_to_go=self.cost_to_go)
+        data = CriticData(r, costmap, target, start_depth=start_depth, start_hits=start_hits,
+                          route=self.route_field, cost_to_go=self.cost_to_go)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
@@ -151,13 +151,9 @@ class MPPIOptimizer:
         nv, nw = v @ weights, w @ weights
         # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
         mean = rollout(state, nv[:, None], nw[:, None], s.dt)
-        if start_depth >= 0.0:
-            hits = bool((costmap.outline_hits(mean.x, mean.y, mean.yaw, mean.cos, mean.sin) > start_hits).any())
-        else:
-            hits = costmap.footprint_values(mean.x, mean.y, mean.yaw, mean.cos, mean.sin).max() >= BLOCKED
-        if hits:
+        if costmap.collisions(mean, start_depth, start_hits)[0]:
             nv, nw = v[:, best], w[:, best]
-            mean = Rollout(data.x, data.y, data.yaw, data.cos, data.sin).column(best)
+            mean = data.rollout.column(best)
         plan = np.stack([mean.x[:, 0], mean.y[:, 0], mean.yaw[:, 0]], axis=1)
         cost = float(costs[best])
         command = (float(nv[0]), float(nw[0]))
