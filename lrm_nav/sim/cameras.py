@@ -13,7 +13,7 @@ import numpy as np
 
 from lrm_nav.core.camera import R_BODY_OPTICAL, Intrinsics, Pose3
 from lrm_nav.core.compiled import jit
-from lrm_nav.sim.hospital import ADE, PERSON_HEIGHT, PERSON_RADIUS, TENT_HEIGHT, World
+from lrm_nav.sim.hospital import ADE, PERSON_HEIGHT, PERSON_RADIUS, TENT_HEIGHT, World, grid_height
 
 # A colour per class (RGB), shaded by a little texture so images are not flat.
 COLORS = {ADE["road"]: (150, 135, 115), ADE["path"]: (170, 165, 160), ADE["floor"]: (200, 200, 190),
@@ -76,19 +76,6 @@ for _cls, _color in COLORS.items():
 
 
 @jit
-def _height(grid, x0, y0, res, x, y):
-    # Bilinear, clipped to the grid: World.height_at for one point.
-    rows, cols = grid.shape
-    u = min(max((x - x0) / res, 0.0), cols - 1.001)
-    v = min(max((y - y0) / res, 0.0), rows - 1.001)
-    c, r = int(u), int(v)
-    fu, fv = u - c, v - r
-    top = grid[r, c] * (1 - fu) + grid[r, c + 1] * fu
-    bottom = grid[r + 1, c] * (1 - fu) + grid[r + 1, c + 1] * fu
-    return top * (1 - fv) + bottom * fv
-
-
-@jit
 def _cast(o, d, grid, highest, x0, y0, res, step, max_range, boxes, box_top, people, people_base, radius, height,
           best_t, kind):
     """Per ray: the nearest of the ground (marched every ``step``, interpolated to the crossing), the wall
@@ -98,12 +85,12 @@ def _cast(o, d, grid, highest, x0, y0, res, step, max_range, boxes, box_top, peo
         dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
         best = np.inf
         what = _SKY
-        gap_before = o[2] - _height(grid, x0, y0, res, o[0], o[1])
+        gap_before = o[2] - grid_height(grid, x0, y0, res, o[0], o[1])
         for s in range(1, n_steps):
             ts = s * step
             if dz >= 0.0 and o[2] + ts * dz > highest:
                 break  # above every hill and still climbing: it never meets the ground
-            gap = o[2] + ts * dz - _height(grid, x0, y0, res, o[0] + ts * dx, o[1] + ts * dy)
+            gap = o[2] + ts * dz - grid_height(grid, x0, y0, res, o[0] + ts * dx, o[1] + ts * dy)
             if gap <= 0.0:
                 best = (s - 1) * step + gap_before / max(gap_before - gap, 1e-9) * step
                 what = _GROUND

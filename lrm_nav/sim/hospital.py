@@ -264,14 +264,12 @@ class World:
 
     def height_at(self, x, y) -> np.ndarray:
         """Ground height at points (x, y) from the 0.1 m grid of it, bilinear: fast, for the cameras."""
-        grid, x0, y0, res = self.height_grid()
-        u = np.clip((np.asarray(x) - x0) / res, 0, grid.shape[1] - 1.001)
-        v = np.clip((np.asarray(y) - y0) / res, 0, grid.shape[0] - 1.001)
-        c, r = u.astype(np.int64), v.astype(np.int64)
-        fu, fv = u - c, v - r
-        top = grid[r, c] * (1 - fu) + grid[r, c + 1] * fu
-        bottom = grid[r + 1, c] * (1 - fu) + grid[r + 1, c + 1] * fu
-        return top * (1 - fv) + bottom * fv
+        x = np.asarray(x, dtype=np.float64)
+        y = np.broadcast_to(np.asarray(y, dtype=np.float64), x.shape)
+        out = np.empty(x.size)
+        _grid_heights(*self.height_grid(), np.ascontiguousarray(x).reshape(-1), np.ascontiguousarray(y).reshape(-1),
+                      out)
+        return out.reshape(x.shape)
 
     def surface(self, x, y) -> np.ndarray:
         """The surface kind index (into SURFACE_NAMES) at points (x, y): tent floors over patches over
@@ -391,6 +389,26 @@ def surface_costs(cost_table=None) -> np.ndarray:
         classes = read_config("ade20k_costs.yaml")["classes"]
         cost_table = {int(k): v[1] for k, v in classes.items()}
     return np.array([float(cost_table[int(i)] or 0.0) for i in SURFACE_ADE], dtype=np.float32)
+
+
+@jit
+def grid_height(grid, x0, y0, res, x, y):
+    """Bilinear height of the ``height_grid`` at one point, clipped to the grid (the cameras' ray marcher
+    calls it per sample)."""
+    rows, cols = grid.shape
+    u = min(max((x - x0) / res, 0.0), cols - 1.001)
+    v = min(max((y - y0) / res, 0.0), rows - 1.001)
+    c, r = int(u), int(v)
+    fu, fv = u - c, v - r
+    top = grid[r, c] * (1 - fu) + grid[r, c + 1] * fu
+    bottom = grid[r + 1, c] * (1 - fu) + grid[r + 1, c + 1] * fu
+    return top * (1 - fv) + bottom * fv
+
+
+@jit
+def _grid_heights(grid, x0, y0, res, x, y, out):
+    for i in range(x.shape[0]):
+        out[i] = grid_height(grid, x0, y0, res, x[i], y[i])
 
 
 _GROUND, _WALKWAY, _FLOOR = (SURFACE_NAMES.index(n) for n in ("ground", "walkway", "floor"))
