@@ -67,6 +67,7 @@ class NavigationController:
         self.route = None
         self.cost_to_go = None
         self._planned_at = -math.inf
+        self._route_checked = False  # whether the route has been checked against the newest window
         self._lethal = settings.lethal_cost / 100.0
         self._half_width = settings.footprint.width / 2.0 + settings.footprint.padding
 
@@ -96,6 +97,7 @@ class NavigationController:
             return  # the same map again: keep the prepared cost map
         self.window = (mu, geometry)
         self.costmap = FootprintCostMap(mu, geometry, self.settings.footprint, self._lethal)
+        self._route_checked = False
 
     # Route --------------------------------------------------------------------------------------------
     def _base(self):
@@ -129,15 +131,31 @@ class NavigationController:
         mu[known] = pasted[known]
         return mu, geometry
 
+    def _settle_radius(self) -> float:
+        """How far (m) from the chair the cost-to-go must be exact: as far as a rollout can end before the
+        next plan (the horizon's reach plus a replan period at top speed), a metre to spare. Beyond it the
+        search from the goal stops: near the goal it settles a small part of the site."""
+        m = self.settings.mppi
+        return m.v_max * (m.horizon * m.dt + self.settings.replan_period) + 1.0
+
     def _replan(self, position, now: float) -> None:
         mu, geometry = self._route_grid()
         s = self.settings
         self.route, self.cost_to_go = plan(mu, geometry, position, self.goal[:2], self._half_width,
                                            s.route_risk_weight, s.unknown_risk, self._lethal,
-                                           s.route_clearance_weight, s.route_clearance_distance)
+                                           s.route_clearance_weight, s.route_clearance_distance,
+                                           self._settle_radius())
         self._planned_at = now
+        self._route_checked = True  # planned over the newest window
         # The route critic's distance field, once per route on the route's grid.
         self.optimizer.route_field = None if self.route is None else RouteField(self.route, geometry)
+
+    def _blocked_by_window(self) -> bool:
+        """Whether the newest window blocks the route (checked once per new window or route)."""
+        if self._route_checked:
+            return False
+        self._route_checked = True
+        return route_blocked(self.route, *self.window, self._half_width, self._lethal)
 
     # Control ------------------------------------------------------------------------------------------
     def step(self, pose, velocity, now: float) -> Decision:
@@ -152,7 +170,7 @@ class NavigationController:
             self.clear_goal()
             return Decision((0.0, 0.0), REACHED, f"goal reached ({distance:.2f} m)")
         due = now - self._planned_at >= self.settings.replan_period
-        if self.route is None or due or route_blocked(self.route, *self.window, self._half_width, self._lethal):
+        if self.route is None or due or self._blocked_by_window():
             self._replan(pose[:2], now)
         if self.route is None:
             # Every way to the goal is blocked by known lethal cells (a person in a doorway, a gap narrower

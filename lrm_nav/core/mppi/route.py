@@ -68,7 +68,7 @@ HEADING_CELLS = 3
 
 def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, risk_weight: float = 10.0,
          unknown_risk: float = 0.0, lethal: float = 1.0, clearance_weight: float = 0.0,
-         clearance_distance: float = 1.0):
+         clearance_distance: float = 1.0, settle_radius: float = 0.0):
     """(route, cost_to_go): the cheapest 8-connected path of cell centres from ``start`` to ``goal`` (world
     m) as (n, 2), and the cost-to-go field it descends; (None, None) when no free path exists.
 
@@ -77,6 +77,10 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     nothing ``clearance_distance`` m further out (Nav2's inflation gradient): the route keeps to the middle
     of passages and meets a door square on, leaving a 1.1 m chair room to turn. Start and goal are moved
     to the nearest unblocked cell if they sit in the inflation (the chair may start next to a wall).
+
+    ``settle_radius`` (m, 0: the whole grid): the search from the goal stops once every free cell within
+    this distance of the start is settled, so the cost-to-go is exact where the chair can get to before the
+    next plan, and the far value (as for unreachable cells) beyond; the route is the same either way.
     """
     if geometry.origin_yaw != 0.0:
         raise ValueError("the route grid must be axis-aligned")
@@ -88,6 +92,8 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     extra = risk_weight * risk
     if clearance_weight > 0.0:
         extra += clearance_weight * np.clip(1.0 - (distance - half_width) / clearance_distance, 0.0, 1.0)
+    if not extra.min() >= 0.0:  # the search needs no step to cost less than its length
+        raise ValueError("route costs must not be negative (risk_weight, unknown_risk, clearance_weight)")
     free = ~blocked
     if not free.any():
         return None, None
@@ -99,7 +105,8 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     goal_index = goal_cell[0] * cols + goal_cell[1]
     dist = np.full(rows * cols, np.inf)
     towards = np.full(rows * cols, -1, dtype=np.int64)
-    _cost_to_go(free, extra, geometry.resolution, goal_index, BLOCKED_STEP_FACTOR, dist, towards)
+    _cost_to_go(free, extra, geometry.resolution, goal_index, BLOCKED_STEP_FACTOR, dist, towards,
+                start_index, settle_radius / geometry.resolution)
     # The first pass settles free cells only: a free start reached in it has a free path all the way.
     if start_index != goal_index and not _reached_freely(towards, free.reshape(-1), start_index, goal_index):
         return None, None
@@ -112,13 +119,8 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
 
     finite = np.isfinite(dist)
     value = np.where(finite, dist, (dist[finite].max() if finite.any() else 0.0) + 100.0).astype(np.float32)
-    index = np.arange(rows * cols)
-    ahead = index
-    for _ in range(HEADING_CELLS):
-        ahead = np.where(towards[ahead] >= 0, towards[ahead], ahead)
-    here_x, here_y = geometry.cell_to_world(index % cols, index // cols)
-    ahead_x, ahead_y = geometry.cell_to_world(ahead % cols, ahead // cols)
-    heading = np.arctan2(ahead_y - here_y, ahead_x - here_x).astype(np.float32)
+    heading = np.empty(rows * cols, dtype=np.float32)
+    _headings(towards, cols, HEADING_CELLS, heading)
     return route, CostToGo(geometry, value.reshape(rows, cols), heading.reshape(rows, cols))
 
 
@@ -135,98 +137,146 @@ def _reached_freely(towards, free, start, goal) -> bool:
 
 def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
                risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0, **kwargs):
-    """The route of ``plan`` alone: (n, 2) or None."""
+    """The route of ``plan`` alone: (n, 2) or None. The search stops once the start is settled."""
+    kwargs.setdefault("settle_radius", geometry.resolution)
     return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal, **kwargs)[0]
 
 
 @jit
-def _push(keys, items, size, key, item):
-    """Binary min-heap on arrays: add (key, item); returns the new size."""
-    i = size
-    keys[i], items[i] = key, item
-    while i > 0:
-        parent = (i - 1) // 2
-        if keys[parent] <= keys[i]:
-            break
-        keys[parent], keys[i] = keys[i], keys[parent]
-        items[parent], items[i] = items[i], items[parent]
-        i = parent
-    return size + 1
-
-
-@jit
-def _pop(keys, items, size):
-    """Removes the smallest key: returns (its item, the new size)."""
-    top = items[0]
-    size -= 1
-    keys[0], items[0] = keys[size], items[size]
-    i = 0
-    while True:
-        left, smallest = 2 * i + 1, i
-        if left < size and keys[left] < keys[smallest]:
-            smallest = left
-        if left + 1 < size and keys[left + 1] < keys[smallest]:
-            smallest = left + 1
-        if smallest == i:
-            return top, size
-        keys[smallest], keys[i] = keys[i], keys[smallest]
-        items[smallest], items[i] = items[i], items[smallest]
-        i = smallest
-
-
-@jit
-def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards):
+def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards, centre, settle_cells):
     """Dijkstra from ``goal`` (a flat index) over the 8-connected free cells; a step between cells a and b
-    costs its length * (1 + (extra_a + extra_b) / 2). Then the blocked cells are filled from the
-    free ones, their steps costing ``blocked_factor`` times more. ``dist``: cost to the goal; ``towards``:
-    the neighbour one step closer (-1 at the goal and where unreachable)."""
+    costs its length * (1 + (extra_a + extra_b) / 2), stopping once every free cell within
+    ``settle_cells`` (cells; 0: no limit) of the cell ``centre`` is settled. Then the blocked cells are filled
+    from the settled free ones, their steps costing ``blocked_factor`` times more. ``dist``: cost to the
+    goal; ``towards``: the neighbour one step closer (-1 at the goal and where unreachable or unsettled)."""
     rows, cols = free.shape
     n = rows * cols
+    free_cells = free.reshape(-1)
+    centre_r, centre_c = centre // cols, centre % cols
+    near = np.zeros(n, dtype=np.bool_)  # the free cells that must be settled before the search may stop
+    unsettled = 0
+    if settle_cells > 0.0:
+        reach = int(settle_cells) + 1
+        for r in range(max(centre_r - reach, 0), min(centre_r + reach + 1, rows)):
+            for c in range(max(centre_c - reach, 0), min(centre_c + reach + 1, cols)):
+                if free[r, c] and (r - centre_r) ** 2 + (c - centre_c) ** 2 <= settle_cells * settle_cells:
+                    near[r * cols + c] = True
+                    unsettled += 1
+    done = np.zeros(n, dtype=np.bool_)
+    dist[goal] = 0.0
+    seeds = np.array([goal])
+    if _settle(free_cells, extra.reshape(-1), rows, cols, resolution, 1.0, True, seeds, dist, towards, done,
+               near, unsettled):
+        for i in range(n):  # what is left unsettled is beyond reach: unknown, as if unreachable
+            if not done[i]:
+                dist[i] = np.inf
+                towards[i] = -1
+    # The blocked cells, from the settled free cells that border them.
+    border = np.zeros(n, dtype=np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            if free[r, c] and np.isfinite(dist[i]):
+                for rr in range(max(r - 1, 0), min(r + 2, rows)):
+                    for cc in range(max(c - 1, 0), min(c + 2, cols)):
+                        border[i] |= not free[rr, cc]
+    seeds = np.nonzero(border)[0]
+    if seeds.size:
+        _settle(free_cells, extra.reshape(-1), rows, cols, resolution, blocked_factor, False, seeds, dist, towards,
+                done, near, 0)
+
+
+@jit
+def _settle(free, extra, rows, cols, resolution, factor, on_free, seeds, dist, towards, done, near, unsettled):
+    """One Dijkstra pass from ``seeds`` (their ``dist`` set) over the cells whose ``free`` is ``on_free``,
+    each step costing ``factor`` times its length * (1 + mean extra). A bucket queue (Dial's, buckets of
+    the cheapest step's width, so every cell in the lowest bucket is settled): each cell is queued,
+    moved and taken in constant time. Returns True when it stopped early, once the ``unsettled`` cells
+    marked ``near`` were settled."""
+    n = rows * cols
     diagonal = resolution * np.sqrt(2.0)
-    # Lazy insertion: a cell is pushed once per improvement, at most once per neighbour (8) plus its seed.
-    keys = np.empty(9 * n + 1)
-    items = np.empty(9 * n + 1, dtype=np.int64)
-    for blocked_pass in (False, True):
-        done = np.zeros(n, dtype=np.bool_)
-        size = 0
-        if blocked_pass:  # seeded with the free cells that border blocked ones
-            for r in range(rows):
-                for c in range(cols):
-                    i = r * cols + c
-                    if not (free[r, c] and np.isfinite(dist[i])):
-                        continue
-                    border = False
-                    for rr in range(max(r - 1, 0), min(r + 2, rows)):
-                        for cc in range(max(c - 1, 0), min(c + 2, cols)):
-                            border |= not free[rr, cc]
-                    if border:
-                        size = _push(keys, items, size, dist[i], i)
-        else:
-            dist[goal] = 0.0
-            size = _push(keys, items, size, 0.0, goal)
-        while size > 0:
-            cell, size = _pop(keys, items, size)
-            if done[cell]:
-                continue
+    width = 0.999 * resolution * factor  # just under the cheapest step (extras are never negative)
+    lowest, highest = np.inf, 0.0
+    for i in seeds:
+        lowest, highest = min(lowest, dist[i]), max(highest, dist[i])
+    # Every queued cost lies within (the seeds' span + the dearest step) of the lowest: the buckets wrap.
+    buckets = int((highest - lowest + diagonal * factor * (1.0 + extra.max())) / width) + 2
+    head = np.full(buckets, -1, dtype=np.int64)  # each bucket a doubly linked list of cells
+    after = np.empty(n, dtype=np.int64)
+    before = np.empty(n, dtype=np.int64)
+    bucket_of = np.full(n, -1, dtype=np.int64)
+    for i in seeds:
+        done[i] = False
+        b = int(dist[i] / width) % buckets
+        after[i], before[i] = head[b], -1
+        if head[b] >= 0:
+            before[head[b]] = i
+        head[b], bucket_of[i] = i, b
+    queued = seeds.size
+    current = int(lowest / width)
+    while queued > 0:
+        b = current % buckets
+        cell = head[b]
+        while cell >= 0:
+            head[b] = after[cell]
+            if after[cell] >= 0:
+                before[after[cell]] = -1
+            bucket_of[cell] = -1
+            queued -= 1
             done[cell] = True
+            if unsettled > 0 and near[cell]:
+                unsettled -= 1
+                if unsettled == 0:
+                    return True
             d = dist[cell]
+            here = 1.0 + 0.5 * extra[cell]
             r, c = cell // cols, cell % cols
             for dr in (-1, 0, 1):
+                rr = r + dr
+                if rr < 0 or rr >= rows:
+                    continue
                 for dc in (-1, 0, 1):
-                    rr, cc = r + dr, c + dc
-                    if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                    cc = c + dc
+                    if (dr == 0 and dc == 0) or cc < 0 or cc >= cols:
                         continue
-                    if free[rr, cc] == blocked_pass:  # the first pass stays on free cells, the second fills
+                    other = rr * cols + cc
+                    if done[other] or free[other] != on_free:
                         continue
                     step = diagonal if dr != 0 and dc != 0 else resolution
-                    cost = step * (1.0 + 0.5 * (extra[r, c] + extra[rr, cc]))
-                    if blocked_pass:
-                        cost *= blocked_factor
-                    other = rr * cols + cc
-                    if d + cost < dist[other]:
-                        dist[other] = d + cost
-                        towards[other] = cell
-                        size = _push(keys, items, size, d + cost, other)
+                    value = d + step * factor * (here + 0.5 * extra[other])
+                    if value >= dist[other]:
+                        continue
+                    dist[other], towards[other] = value, cell
+                    was = bucket_of[other]
+                    if was >= 0:  # out of its old bucket
+                        if before[other] >= 0:
+                            after[before[other]] = after[other]
+                        else:
+                            head[was] = after[other]
+                        if after[other] >= 0:
+                            before[after[other]] = before[other]
+                    else:
+                        queued += 1
+                    into = int(value / width) % buckets
+                    after[other], before[other] = head[into], -1
+                    if head[into] >= 0:
+                        before[head[into]] = other
+                    head[into], bucket_of[other] = other, into
+            cell = head[b]
+        current += 1
+    return False
+
+
+@jit
+def _headings(towards, cols, steps, out):
+    """Per cell, the direction (rad, on the axis-aligned grid) to the cell ``steps`` further along its
+    cheapest way (as far as the way goes; 0 where it goes nowhere)."""
+    for i in range(towards.size):
+        ahead = i
+        for _ in range(steps):
+            if towards[ahead] >= 0:
+                ahead = towards[ahead]
+        out[i] = np.arctan2(ahead // cols - i // cols, ahead % cols - i % cols)
 
 
 @jit

@@ -8,7 +8,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.mppi.route import blocked_cells, lethal_distance, plan_route
+from lrm_nav.core.mppi.route import blocked_cells, lethal_distance, plan, plan_route
 
 RISK_WEIGHT = 10.0
 
@@ -83,3 +83,28 @@ def test_clearance_cost_keeps_the_route_off_the_walls_where_there_is_room():
     assert closest(hugging) < 0.36 + 0.3  # the shortest way brushes the corners
     assert closest(keeping) >= 0.36 + 0.6  # a wider berth, with room all round
     assert len(keeping) < 1.5 * len(hugging)  # for a modest detour
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_search_stopped_round_the_chair_keeps_the_route_and_the_cost_to_go_within_reach(seed):
+    rng = np.random.default_rng(seed)
+    geometry = GridGeometry(0.3, 120, 60, 0.0, 0.0)
+    mu = rng.uniform(0.0, 0.5, size=geometry.shape).astype(np.float32)
+    mu[10:50, 60:62] = 1.0  # a wall across the middle
+    mu[rng.random(geometry.shape) < 0.02] = 1.0
+    start, goal = (13.0, 9.0), (33.0, 9.0)  # the far end of the grid lies beyond the chair
+    mu[25:36, 38:48] = 0.0
+    mu[25:36, 105:115] = 0.0
+    args = (mu, geometry, start, goal, 0.3, RISK_WEIGHT, 0.0, 1.0, 3.0, 0.9)
+    full_route, full = plan(*args)
+    route, near = plan(*args, settle_radius=4.0)
+    np.testing.assert_array_equal(route, full_route)
+    x, y = geometry.cell_centers()
+    within = np.hypot(x - start[0], y - start[1]) <= 4.0
+    np.testing.assert_array_equal(near.value[within], full.value[within])
+    np.testing.assert_array_equal(near.heading[within], full.heading[within])
+    # The search stopped: the cells it left (the far value) cost more than any within reach, but for the
+    # width of one bucket of its queue (the cheapest step, 0.3).
+    left = near.value == near.value.max()
+    assert left.mean() > 0.2
+    assert full.value[left].min() >= full.value[within & ~blocked_cells(mu, 0.3, 0.3)].max() - 0.3
