@@ -34,7 +34,8 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     d = np.ascontiguousarray(_pixel_rays(k) @ optical_in_world.rotation.T)  # world direction; optical z is 1: t = depth
     o = np.asarray(optical_in_world.translation, dtype=np.float64)
     grid, x0, y0, res = world.height_grid()
-    boxes = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
+    reach = max_range * float(np.sqrt((d * d).sum(axis=1).max()))  # the longest ray to max_range depth
+    boxes = _boxes_in_view(_box_array(world), o, optical_in_world.rotation[:, 2], max_range, reach)
     people = np.asarray(world.people_at(t) if people is None else people, dtype=np.float64).reshape(-1, 2)
     people_base = world.height_at(people[:, 0], people[:, 1]).astype(np.float64) if len(people) else np.zeros(0)
     n = d.shape[0]
@@ -60,6 +61,31 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     texture = 0.85 + 0.15 * np.sin(7.0 * hit_xy[:, 0]) * np.cos(5.0 * hit_xy[:, 1])
     rgb[found] *= texture[found, None]
     return depth.reshape(shape), label.reshape(shape), np.clip(rgb, 0, 255).astype(np.uint8).reshape(shape + (3,))
+
+
+def _box_array(world: World) -> np.ndarray:
+    """The world's wall boxes (n, 4: xmin, xmax, ymin, ymax) as one array, built once per world."""
+    if getattr(world, "_box_array", None) is None:
+        world._box_array = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
+    return world._box_array
+
+
+def _boxes_in_view(boxes: np.ndarray, origin: np.ndarray, axis: np.ndarray, max_depth: float,
+                   max_distance: float) -> np.ndarray:
+    """The boxes a pixel's ray from ``origin`` could hit at a depth (along the optical ``axis``) in
+    (0, ``max_depth``], no ray going further than ``max_distance``: the rest cannot change a pixel, and
+    skipping them halves the ray casting in a site of many tents."""
+    if boxes.size == 0:
+        return boxes
+    lo = boxes[:, [0, 2]] - origin[:2]  # corners relative to the camera
+    hi = boxes[:, [1, 3]] - origin[:2]
+    z_lo, z_hi = -0.5 - origin[2], TENT_HEIGHT - origin[2]
+    # Depth is linear in the point: its extremes over a box come from each axis' extremes.
+    deepest = (np.maximum(lo * axis[:2], hi * axis[:2]).sum(axis=1) + max(z_lo * axis[2], z_hi * axis[2]))
+    shallowest = (np.minimum(lo * axis[:2], hi * axis[:2]).sum(axis=1) + min(z_lo * axis[2], z_hi * axis[2]))
+    gap = np.maximum(np.maximum(lo, -hi), 0.0)  # from the camera to the nearest point of the footprint
+    near = np.hypot(gap[:, 0], gap[:, 1]) <= max_distance
+    return np.ascontiguousarray(boxes[near & (deepest > 0.0) & (shallowest <= max_depth)])
 
 
 @functools.lru_cache(maxsize=8)
