@@ -142,6 +142,9 @@ def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: 
     return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal, **kwargs)[0]
 
 
+TIE = 1e-9  # m: costs closer than this are the same (sums of the same steps in another order)
+
+
 @jit
 def _cost_to_go(free, extra, resolution, goal, blocked_factor, dist, towards, centre, settle_cells):
     """Dijkstra from ``goal`` (a flat index) over the 8-connected free cells; a step between cells a and b
@@ -244,7 +247,11 @@ def _settle(free, extra, rows, cols, resolution, factor, on_free, seeds, dist, t
                         continue
                     step = diagonal if dr != 0 and dc != 0 else resolution
                     value = d + step * factor * (here + 0.5 * extra[other])
-                    if value >= dist[other]:
+                    if value >= dist[other] - TIE:
+                        # Of equally cheap ways (open ground has many), step to the cell nearest the goal:
+                        # the way takes its diagonals first and runs straight at the end, through a door.
+                        if value <= dist[other] + TIE and d < dist[towards[other]]:
+                            towards[other] = cell
                         continue
                     dist[other], towards[other] = value, cell
                     was = bucket_of[other]
