@@ -104,9 +104,13 @@ class FootprintCostMap:
         deepest = values.max(axis=0)
         if start_depth < 0.0:
             return deepest >= BLOCKED
-        # The circles cannot tell a way out from a way in: the real outline is tested exactly.
-        hits = self.outline_hits(r.x, r.y, r.yaw, r.cos, r.sin, values)
-        return (hits > start_hits).any(axis=0) | (deepest >= OFF_MAP)
+        # The circles cannot tell a way out from a way in: the real outline is tested exactly, each
+        # rollout only until it is known to collide.
+        x, y, cos, sin = _poses(r.x, r.y, r.yaw, r.cos, r.sin)
+        out = np.empty(x.shape[1], dtype=np.bool_)
+        _outline_collides(x, y, cos, sin, _as_2d(values), self._fine_outline, self.lethal_fine, *self._frame(),
+                          start_hits, out)
+        return out
 
 
 def _poses(x, y, yaw, cos, sin):
@@ -208,15 +212,41 @@ def _outline_count(x, y, cos, sin, values, points, lethal, x0, y0, inv, stride, 
             if values[i, j] < BLOCKED:
                 out[i, j] = 0
                 continue
-            u0 = (x[i, j] - x0) * inv
-            v0 = (y[i, j] - y0) * inv
-            c, s = cos[i, j], sin[i, j]
-            hits = 0
-            for n in range(points.shape[0]):
-                px, py = points[n, 0], points[n, 1]
-                if lethal[_fine_index(u0 + px * c - py * s, v0 + px * s + py * c, stride, max_u, max_v)]:
-                    hits += 1
-            out[i, j] = hits
+            out[i, j] = _outline_hits_at((x[i, j] - x0) * inv, (y[i, j] - y0) * inv, cos[i, j], sin[i, j], points,
+                                         lethal, stride, max_u, max_v, points.shape[0])
+
+
+@jit
+def _outline_collides(x, y, cos, sin, values, points, lethal, x0, y0, inv, stride, max_u, max_v, allowed, out):
+    """Per rollout (column): off the map, or more than ``allowed`` outline points in lethal squares, at
+    any step; a rollout's steps are walked only until it is known to collide."""
+    rows, cols = x.shape
+    for j in range(cols):
+        out[j] = False
+        for i in range(rows):
+            if values[i, j] >= OFF_MAP:
+                out[j] = True
+                break
+            if values[i, j] < BLOCKED:
+                continue
+            if _outline_hits_at((x[i, j] - x0) * inv, (y[i, j] - y0) * inv, cos[i, j], sin[i, j], points, lethal,
+                                stride, max_u, max_v, allowed) > allowed:
+                out[j] = True
+                break
+
+
+@jit
+def _outline_hits_at(u0, v0, c, s, points, lethal, stride, max_u, max_v, limit):
+    """How many outline points of the pose at fine coordinates (u0, v0), heading (c, s), lie in lethal
+    squares (or off the map); counting stops once past ``limit``."""
+    hits = 0
+    for n in range(points.shape[0]):
+        px, py = points[n, 0], points[n, 1]
+        if lethal[_fine_index(u0 + px * c - py * s, v0 + px * s + py * c, stride, max_u, max_v)]:
+            hits += 1
+            if hits > limit:
+                break
+    return hits
 
 
 class RouteField:

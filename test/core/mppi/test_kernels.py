@@ -8,7 +8,7 @@ import pytest
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.critics import BLOCKED, OFF_MAP, FootprintCostMap, RouteField, footprint_outline
-from lrm_nav.core.mppi.models import perturbed, rate_limit, rollout
+from lrm_nav.core.mppi.models import Rollout, perturbed, rate_limit, rollout
 from lrm_nav.core.q500m import Footprint
 
 RNG = np.random.default_rng(7)
@@ -116,6 +116,25 @@ def test_outline_hits_count_the_outline_points_in_lethal_squares():
     values = costmap.footprint_values(x, y, yaw)
     assert (values < BLOCKED).any()
     np.testing.assert_array_equal(costmap.outline_hits(x, y, yaw, values=values), hits)
+
+
+@pytest.mark.parametrize("start_hits", [0, 4])
+def test_collisions_of_a_chair_inside_a_clearance_count_the_outline_at_every_step(start_hits):
+    costmap, _ = _post_map()
+    h, k = 12, 300
+    # Rollouts wandering round the post, some off the map's edge.
+    x = (RNG.uniform(-1.5, 1.8, size=(1, k)) + np.cumsum(RNG.normal(0, 0.1, size=(h, k)), axis=0)).astype(np.float32)
+    y = (RNG.uniform(-1.5, 1.8, size=(1, k)) + np.cumsum(RNG.normal(0, 0.1, size=(h, k)), axis=0)).astype(np.float32)
+    x[:, :30] += 3.5  # these near the map's edge at 4.5 m
+    yaw = RNG.uniform(-math.pi, math.pi, size=(h, k)).astype(np.float32)
+    assert (x > 4.5).any(axis=0).sum() > 3
+    r = Rollout(x, y, yaw, np.cos(yaw), np.sin(yaw))
+    values = costmap.footprint_values(x, y, yaw)
+    hits = costmap.outline_hits(x, y, yaw, values=values)
+    expected = (hits > start_hits).any(axis=0) | (values.max(axis=0) >= OFF_MAP)
+    assert 10 < expected.sum() < k - 10
+    np.testing.assert_array_equal(costmap.collisions(r, 0.1, start_hits), expected)
+    np.testing.assert_array_equal(costmap.collisions(r, 0.1, start_hits, values), expected)
 
 
 def test_route_field_is_the_distance_to_the_route_and_zero_off_its_grid():
