@@ -198,6 +198,9 @@ def main(argv=None) -> int:
     trials = make_trials(runs, args.densities, args.seed)
     jobs = [(t, m, args.max_time) for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
     new_file = not csv_path.exists()
+    # Each worker is one process on one core: library threads beside it would only contend for the cores.
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
     start = time.monotonic()
     with csv_path.open("a", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
