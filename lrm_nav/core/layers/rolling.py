@@ -24,6 +24,8 @@ class RollingGrid:
     def recentre(self, x: float, y: float) -> GridGeometry:
         """Move the window to be centred on (x, y), keeping what lies in both the old and new window."""
         new = GridGeometry.rolling_window(x, y, self.size, self.resolution)
+        if new == self.geometry:  # still on the same cells (the window moves in whole cells)
+            return new
         value = np.full(new.shape, np.nan, dtype=np.float32)
         stamp = np.full(new.shape, -np.inf)
         if self.geometry is not None:

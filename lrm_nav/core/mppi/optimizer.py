@@ -38,10 +38,11 @@ class MPPISettings:
     yaw_accel: float = 1.0
     seed: int = 0
     # Gaussian noise is drawn from a bank of this many pre-generated sequences (K random ones per cycle,
-    # a slice of the bank redrawn each cycle): fresh normals for K x H x 2 cost more than the whole rest of
-    # a cycle on this CPU. 0 draws fresh noise every cycle.
+    # a slice of the bank redrawn each cycle, so the bank turns over every noise_bank / noise_refresh
+    # cycles, 51 s at 10 Hz): fresh normals for K x H x 2 cost more than the whole rest of a cycle on this
+    # CPU, and even 128 fresh sequences a cycle were a tenth of it. 0 draws fresh noise every cycle.
     noise_bank: int = 16384
-    noise_refresh: int = 128
+    noise_refresh: int = 32
 
     def validate(self) -> None:
         if self.samples < 2 or self.horizon < 1:

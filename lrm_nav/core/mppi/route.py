@@ -279,6 +279,9 @@ def _headings(towards, cols, steps, out):
     """Per cell, the direction (rad, on the axis-aligned grid) to the cell ``steps`` further along its
     cheapest way (as far as the way goes; 0 where it goes nowhere)."""
     for i in range(towards.size):
+        if towards[i] < 0:  # the goal, or unreached
+            out[i] = 0.0
+            continue
         ahead = i
         for _ in range(steps):
             if towards[ahead] >= 0:
