@@ -27,9 +27,29 @@ FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
 
 
+# The worlds drawn with every method's path over the ground truth: one per density, a different mission
+# profile each (trial i runs profile i % 3).
+DRAWN_INDICES = (0, 1, 2)
+
+
+def drawn_trials(trials) -> list:
+    """The trials whose paths are kept and drawn: trial DRAWN_INDICES[j] of the j-th density."""
+    densities = sorted({t.rho for t in trials})
+    runs = max((t.index for t in trials), default=-1) + 1
+    picks = {(rho, min(DRAWN_INDICES[j % len(DRAWN_INDICES)], runs - 1)) for j, rho in enumerate(densities)}
+    return [t for t in trials if (t.rho, t.index) in picks]
+
+
+def _path_file(out: Path, rho: float, index: int, method: str) -> Path:
+    return out / "paths" / f"rho{rho:g}_run{index}_{method}.npy"
+
+
 def _job(args):
-    trial, method, max_time = args
-    return run_trial(trial, method, RunSettings(), max_time=max_time)
+    trial, method, max_time, path_file = args
+    record = run_trial(trial, method, RunSettings(), keep_path=path_file is not None, max_time=max_time)
+    if path_file is not None:  # saved beside runs.csv, so a resumed study can still draw it
+        np.save(path_file, record.pop("path"))
+    return record
 
 
 def read_runs(path: Path) -> list[dict]:
@@ -166,6 +186,46 @@ def write_plots(out: Path, rows, densities, methods) -> None:
     plt.close(fig)
 
 
+def write_path_plots(out: Path, trials, methods) -> Path | None:
+    """``paths.png``: each drawn world's ground-truth risk, tents and keep-outs, with every method's path
+    from start to goal. Worlds whose paths are not all saved are left out; None when none are."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    from lrm_nav.sim.montecarlo import trial_setting
+
+    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    drawn = [t for t in drawn_trials(trials) if all(_path_file(out, t.rho, t.index, m).exists() for m in order)]
+    if not drawn:
+        return None
+    fig, axes = plt.subplots(1, len(drawn), figsize=(6.0 * len(drawn) + 1.0, 4.6), squeeze=False,
+                             layout="constrained")
+    colours = {"none": "tab:red", "noisy_or": "tab:blue", "max": "tab:green", "log_odds": "tab:orange"}
+    for ax, trial in zip(axes[0], drawn):
+        world, site, _, _, truth, _ = trial_setting(trial)
+        x0, y0 = site.origin_x, site.origin_y
+        extent = (x0, x0 + site.width * site.resolution, y0, y0 + site.height * site.resolution)
+        image = ax.imshow(truth / 100.0, origin="lower", extent=extent, cmap="Greys", vmin=0.0, vmax=1.0)
+        for xmin, xmax, ymin, ymax in world.wall_boxes():
+            ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color="tab:purple"))
+        for method in order:
+            path = np.load(_path_file(out, trial.rho, trial.index, method))
+            ax.plot(path[:, 0], path[:, 1], color=colours[method], lw=1.4, label=LABELS[method])
+        ax.plot(*trial.start[:2], "k^", ms=8)
+        ax.plot(*trial.goal, "k*", ms=11)
+        ax.set_title(f"rho {trial.rho:g}, run {trial.index}: {trial.profile}")
+        ax.set_aspect("equal")
+    axes[0][0].legend(loc="upper left", fontsize=8)
+    fig.colorbar(image, ax=list(axes[0]), shrink=0.8, label="ground-truth risk (tent walls purple)")
+    path = out / "paths.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def progress(done: int, total: int, start: float) -> None:
     elapsed = time.monotonic() - start
     rate = done / elapsed if elapsed > 0 else 0.0
@@ -192,11 +252,16 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "runs.csv"
-    if not args.resume and csv_path.exists():
-        csv_path.unlink()
+    if not args.resume:
+        csv_path.unlink(missing_ok=True)
+        for old in (out / "paths").glob("*.npy"):
+            old.unlink()
     done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
     trials = make_trials(runs, args.densities, args.seed)
-    jobs = [(t, m, args.max_time) for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
+    drawn = {(t.rho, t.index) for t in drawn_trials(trials)}
+    (out / "paths").mkdir(exist_ok=True)
+    jobs = [(t, m, args.max_time, _path_file(out, t.rho, t.index, m) if (t.rho, t.index) in drawn else None)
+            for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
     new_file = not csv_path.exists()
     # Each worker is one process on one core: library threads beside it would only contend for the cores.
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -217,9 +282,10 @@ def main(argv=None) -> int:
     rows = [r for r in read_runs(csv_path) if r["method"] in args.methods and r["rho"] in args.densities]
     write_tables(out, rows, args.densities, args.methods)
     write_plots(out, rows, args.densities, args.methods)
+    paths = write_path_plots(out, trials, args.methods)
     print((out / "table.md").read_text())
     print(f"montecarlo: {len(jobs)} runs in {time.monotonic() - start:.0f} s; wrote {out}/runs.csv, table.md, "
-          "table.csv, metrics.png")
+          f"table.csv, metrics.png{', paths.png' if paths else ''}")
     return 0
 
 

@@ -105,3 +105,13 @@ def test_quick_study_end_to_end(tmp_path):
             value = float(cell.split(" ± ")[0])
             assert math.isfinite(value) and low <= value <= high, (name, rho, cell)
     assert (out / "metrics.png").stat().st_size > 10_000 and (out / "table.md").exists()
+    # One world per density drawn with all four paths, each path from the run's start.
+    saved = sorted(p.name for p in (out / "paths").glob("*.npy"))
+    assert saved == sorted(f"rho{rho}_run{i}_{m}.npy" for rho, i in (("1", 0), ("1.5", 1), ("2", 2)) for m in METHODS)
+    trials = {(t.rho, t.index): t for t in make_trials(5, [1.0, 1.5, 2.0])}
+    for name in saved:
+        rho, run = name.split("_")[:2]
+        path = np.load(out / "paths" / name)
+        assert path.shape[1] == 2 and len(path) > 10
+        np.testing.assert_allclose(path[0], trials[(float(rho[3:]), int(run[3:]))].start[:2])
+    assert (out / "paths.png").stat().st_size > 20_000
