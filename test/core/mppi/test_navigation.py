@@ -81,3 +81,45 @@ def test_a_chair_that_finds_itself_too_close_backs_out_instead_of_freezing():
     poses, decisions = drive(mu, (-3.0, 0.0), start=(0.2, 0.0, 0.0), steps=300)
     assert reached(decisions), decisions[-1].reason
     assert_never_lethal(mu, poses)
+
+
+TURNING = "turning on the spot towards the route"
+
+
+def test_a_chair_facing_away_from_its_route_turns_on_the_spot_first():
+    poses, decisions = drive(world_grid(), (6.0, 0.0), start=(0.0, 0.0, np.pi), steps=300)
+    assert reached(decisions), decisions[-1].reason
+    turning = [i for i, d in enumerate(decisions) if d.reason == TURNING]
+    assert turning and turning == list(range(len(turning)))  # from the start, then MPPI
+    assert all(d.command[0] == 0.0 and abs(d.command[1]) == 0.5 for d in decisions[: len(turning)])
+    np.testing.assert_allclose(poses[: len(turning) + 1, :2], 0.0)  # in place
+    # Turned to within the stop angle (0.3 rad) of the route, whose cells' centres lie 0.15 m off the axis.
+    heading_error = abs((poses[len(turning), 2] + np.pi) % (2 * np.pi) - np.pi)
+    assert heading_error <= 0.3 + 0.16
+
+
+def test_no_turn_on_the_spot_where_the_sweep_would_touch_a_wall():
+    # A dead-end bay 1.2 m wide, the chair facing its end: turning round needs 1.36 m.
+    mu = fill(world_grid(), -1.8, 3.0, 0.6, 0.9, 1.0)
+    mu = fill(mu, -1.8, 3.0, -0.9, -0.6, 1.0)
+    mu = fill(mu, -1.8, -1.5, -0.9, 0.9, 1.0)
+    poses, decisions = drive(mu, (8.0, 0.0), start=(0.0, 0.0, np.pi), steps=150)
+    assert not any(d.reason == TURNING for d in decisions)
+    assert_never_lethal(mu, poses)
+
+
+def test_no_turn_on_the_spot_while_moving():
+    from lrm_nav.core.grid import GridGeometry
+    from lrm_nav.core.mppi.critics import FootprintCostMap
+    from lrm_nav.core.mppi.rotation import RotationSettings, RotationShim
+    from lrm_nav.core.q500m import Footprint
+
+    window = GridGeometry(0.3, 34, 34, -5.1, -5.1)
+    costmap = FootprintCostMap(np.zeros(window.shape, np.float32), window, Footprint())
+    route = np.array([[0.0, 0.0], [-1.0, 0.0], [-4.0, 0.0]])  # behind the chair
+    shim = RotationShim(RotationSettings())
+    assert shim.yaw_rate((0.0, 0.0, 0.0), (0.3, 0.0), route, costmap, (-4.0, 0.0)) is None
+    assert abs(shim.yaw_rate((0.0, 0.0, 0.0), (0.0, 0.0), route, costmap, (-4.0, 0.0))) == 0.5
+    assert shim.yaw_rate((0.0, 0.0, 0.0), (0.0, 0.0), route, costmap, (-0.8, 0.0)) is None  # the last metre
+    with pytest.raises(ValueError):
+        RotationSettings(start_angle=0.2, stop_angle=0.3).validate()
