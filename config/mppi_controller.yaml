@@ -42,12 +42,5 @@ mppi_controller:
     # jambs in the Monte-Carlo study; false: the lookahead point as before.
     terminal_cost_to_go: true
     lookahead: 0.0            # with terminal_cost_to_go false: m along the route MPPI aims at; 0: v_max * H * dt
-    # From standing, turn on the spot towards the route when it leaves more than rotate_start_angle (rad) off
-    # the heading, until within rotate_stop_angle, if the footprint's sweep is clear (as Nav2's rotation
-    # shim); MPPI alone found no way to turn round from some stops.
-    rotate_to_route: true
-    rotate_start_angle: 1.0
-    rotate_stop_angle: 0.3
-    rotate_yaw_rate: 0.5
     seed: 0
     noise_bank: 16384         # pre-drawn noise sequences; 0 draws fresh noise every cycle

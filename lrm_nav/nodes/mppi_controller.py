@@ -21,7 +21,6 @@ from std_msgs.msg import String
 
 from lrm_nav.core.mppi.controller import BLOCKED, REACHED, ControllerSettings, NavigationController
 from lrm_nav.core.mppi.optimizer import MPPISettings
-from lrm_nav.core.mppi.rotation import RotationSettings
 from lrm_nav.core.q500m import Footprint
 from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, quaternion_from_yaw
 from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
@@ -53,11 +52,6 @@ class MPPIControllerNode(Node):
         self.declare_parameter("route_clearance_weight", 3.0)
         self.declare_parameter("route_clearance_distance", 0.9)
         self.declare_parameter("terminal_cost_to_go", True)
-        # Turning on the spot to the route from standing (beyond the paper, as Nav2's rotation shim).
-        self.declare_parameter("rotate_to_route", True)
-        self.declare_parameter("rotate_start_angle", 1.0)
-        self.declare_parameter("rotate_stop_angle", 0.3)
-        self.declare_parameter("rotate_yaw_rate", 0.5)
         self.declare_parameter("world_frame", "map")
         self.declare_parameter("use_stamped_cmd_vel", False)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
@@ -69,12 +63,6 @@ class MPPIControllerNode(Node):
                 raise ValueError(f"footprint must be [length, width] or [length, width, x_offset], got {outline}")
             footprint = Footprint(outline[0], outline[1], outline[2] if len(outline) == 3 else 0.0,
                                   float(p("footprint_padding")))
-            rotation = RotationSettings(enabled=bool(p("rotate_to_route")),
-                                        start_angle=float(p("rotate_start_angle")),
-                                        stop_angle=float(p("rotate_stop_angle")), yaw_rate=float(p("rotate_yaw_rate")))
-            rotation.validate()
-            if rotation.yaw_rate > mppi.w_max:
-                raise ValueError(f"rotate_yaw_rate ({rotation.yaw_rate}) must not exceed w_max ({mppi.w_max})")
             settings = ControllerSettings(
                 mppi=mppi, footprint=footprint, goal_tolerance=float(p("goal_tolerance")),
                 lethal_cost=float(p("lethal_cost")), route_risk_weight=float(p("route_risk_weight")),
@@ -82,7 +70,7 @@ class MPPIControllerNode(Node):
                 lookahead=float(p("lookahead")) or None,
                 route_clearance_weight=float(p("route_clearance_weight")),
                 route_clearance_distance=float(p("route_clearance_distance")),
-                terminal_cost_to_go=bool(p("terminal_cost_to_go")), rotation=rotation)
+                terminal_cost_to_go=bool(p("terminal_cost_to_go")))
             if settings.route_clearance_weight < 0.0 or not settings.route_clearance_distance > 0.0:
                 raise ValueError("route_clearance_weight must not be negative and route_clearance_distance "
                                  f"must be positive, got {settings.route_clearance_weight}, "

@@ -139,16 +139,3 @@ def test_base_watchdog_clamp_and_bad_commands(ros, launch):
     timer.cancel()
     msg = odom[-1]
     assert msg.header.frame_id == "map" and msg.child_frame_id == "base_link"
-
-
-def test_controller_refuses_bad_rotation_settings_with_one_line(launch):
-    cases = {
-        "angles": ({"rotate_start_angle": 0.2, "rotate_stop_angle": 0.3}, "stop_angle < start_angle"),
-        "rate": ({"rotate_yaw_rate": 1.5}, "must not exceed w_max"),
-    }
-    procs = {name: launch("mppi_controller", params=params) for name, (params, _) in cases.items()}
-    for name, proc in procs.items():
-        assert wait_for(lambda: not proc.alive(), 20.0), f"{name}: still running"
-        log = proc.log()
-        assert proc.returncode() == 1 and cases[name][1] in log and "Traceback" not in log, log
-        assert log.count("mppi_controller cannot start") == 1

@@ -15,7 +15,6 @@ from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.critics import FootprintCostMap, RouteField
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
-from lrm_nav.core.mppi.rotation import RotationSettings, RotationShim
 from lrm_nav.core.mppi.route import lookahead_point, plan, route_blocked
 from lrm_nav.core.q500m import Footprint
 
@@ -44,8 +43,6 @@ class ControllerSettings:
     # and through doors) instead of aiming straight at a lookahead point on the route (or at the goal once
     # it is within reach), which cuts corners into door jambs. False: the lookahead point.
     terminal_cost_to_go: bool = True
-    # Beyond the paper: turn on the spot to the route from standing when it leaves far off the heading.
-    rotation: RotationSettings = field(default_factory=RotationSettings)
 
 
 @dataclass
@@ -62,7 +59,6 @@ class NavigationController:
     def __init__(self, settings: ControllerSettings):
         self.settings = settings
         self.optimizer = MPPIOptimizer(settings.mppi)
-        self.rotation = RotationShim(settings.rotation)
         self.goal = None
         self.precomputed: dict = {}  # name -> (risk 0..100 NaN unknown, geometry)
         self._route_base = None  # (mu, geometry) of the precomputed layers, fused
@@ -81,13 +77,11 @@ class NavigationController:
         self.route = None
         self._planned_at = -math.inf
         self.optimizer.reset()
-        self.rotation.reset()
 
     def clear_goal(self) -> None:
         self.goal = None
         self.route = None
         self.optimizer.reset()
-        self.rotation.reset()
 
     def set_precomputed(self, name: str, risk: np.ndarray, geometry: GridGeometry) -> None:
         """A latched whole map (slope, static) for the route; risk 0..100, NaN unknown."""
@@ -98,8 +92,6 @@ class NavigationController:
     def set_fused(self, mu: np.ndarray, geometry: GridGeometry) -> None:
         """The newest fused window (mu 0..1; NaN unknown)."""
         mu = np.asarray(mu, dtype=np.float32)
-        if mu.shape != geometry.shape:
-            raise ValueError(f"fused map of {mu.shape} cells on a grid of {geometry.shape}")
         if self.window is not None and self.window[1] == geometry and np.array_equal(self.window[0], mu,
                                                                                        equal_nan=True):
             return  # the same map again: keep the prepared cost map
@@ -185,11 +177,6 @@ class NavigationController:
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
             return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
-        turn = self.rotation.yaw_rate(pose, velocity, self.route, self.costmap, (gx, gy))
-        if turn is not None:
-            self.optimizer.reset()  # the warm start was for the old heading
-            return Decision((0.0, turn), ACTIVE, "turning on the spot towards the route", route=self.route,
-                            target=(gx, gy))
         if self.settings.terminal_cost_to_go:
             # The terminal terms follow the route's cost-to-go to the goal itself.
             target = (gx, gy)
