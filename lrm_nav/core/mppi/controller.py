@@ -92,6 +92,8 @@ class NavigationController:
     def set_fused(self, mu: np.ndarray, geometry: GridGeometry) -> None:
         """The newest fused window (mu 0..1; NaN unknown)."""
         mu = np.asarray(mu, dtype=np.float32)
+        if mu.shape != geometry.shape:
+            raise ValueError(f"fused map of {mu.shape} cells on a grid of {geometry.shape}")
         if self.window is not None and self.window[1] == geometry and np.array_equal(self.window[0], mu,
                                                                                        equal_nan=True):
             return  # the same map again: keep the prepared cost map

@@ -81,3 +81,13 @@ def test_a_chair_that_finds_itself_too_close_backs_out_instead_of_freezing():
     poses, decisions = drive(mu, (-3.0, 0.0), start=(0.2, 0.0, 0.0), steps=300)
     assert reached(decisions), decisions[-1].reason
     assert_never_lethal(mu, poses)
+
+
+def test_a_fused_map_whose_cells_do_not_match_its_grid_is_refused():
+    from lrm_nav.core.grid import GridGeometry
+    from lrm_nav.core.mppi.controller import ControllerSettings, NavigationController
+
+    controller = NavigationController(ControllerSettings())
+    with pytest.raises(ValueError, match="cells on a grid of"):
+        controller.set_fused(np.zeros((34, 0), np.float32), GridGeometry(0.3, 34, 34, -5.1, -5.1))
+    assert controller.costmap is None  # nothing half-prepared
