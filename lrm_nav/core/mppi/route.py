@@ -42,13 +42,16 @@ class CostToGo:
     value: np.ndarray  # (rows, cols) float32, finite
     heading: np.ndarray  # (rows, cols) float32
 
+    def __post_init__(self):
+        self._highest = np.float32(self.value.max())  # the value off the grid, once per field
+
     def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear cost-to-go at world points (any shape); the grid's highest value off it."""
         x = np.asarray(x, dtype=np.float32)
         out = np.empty(x.size, dtype=np.float32)
         g = self.geometry
-        _bilinear(self.value, np.float32(g.origin_x), np.float32(g.origin_y), np.float32(1.0 / g.resolution),
-                  np.ascontiguousarray(x).reshape(-1),
+        _bilinear(self.value, self._highest, np.float32(g.origin_x), np.float32(g.origin_y),
+                  np.float32(1.0 / g.resolution), np.ascontiguousarray(x).reshape(-1),
                   np.ascontiguousarray(y, dtype=np.float32).reshape(-1), out)
         return out.reshape(x.shape)
 
@@ -290,9 +293,8 @@ def _headings(towards, cols, steps, out):
 
 
 @jit
-def _bilinear(table, x0, y0, inv, x, y, out):
+def _bilinear(table, highest, x0, y0, inv, x, y, out):
     rows, cols = table.shape
-    highest = table.max()
     for i in range(x.shape[0]):
         # Continuous coordinates with cell centres at whole numbers.
         u = (x[i] - x0) * inv - 0.5
