@@ -35,7 +35,7 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     o = np.asarray(optical_in_world.translation, dtype=np.float64)
     grid, x0, y0, res = world.height_grid()
     reach = max_range * float(np.sqrt((d * d).sum(axis=1).max()))  # the longest ray to max_range depth
-    boxes = _boxes_in_view(_box_array(world), o, optical_in_world.rotation[:, 2], max_range, reach)
+    boxes = _boxes_in_view(world.wall_box_array(), o, optical_in_world.rotation[:, 2], max_range, reach)
     people = np.asarray(world.people_at(t) if people is None else people, dtype=np.float64).reshape(-1, 2)
     people_base = world.height_at(people[:, 0], people[:, 1]).astype(np.float64) if len(people) else np.zeros(0)
     n = d.shape[0]
@@ -61,13 +61,6 @@ def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_r
     texture = 0.85 + 0.15 * np.sin(7.0 * hit_xy[:, 0]) * np.cos(5.0 * hit_xy[:, 1])
     rgb[found] *= texture[found, None]
     return depth.reshape(shape), label.reshape(shape), np.clip(rgb, 0, 255).astype(np.uint8).reshape(shape + (3,))
-
-
-def _box_array(world: World) -> np.ndarray:
-    """The world's wall boxes (n, 4: xmin, xmax, ymin, ymax) as one array, built once per world."""
-    if getattr(world, "_box_array", None) is None:
-        world._box_array = np.array(world.wall_boxes(), dtype=np.float64).reshape(-1, 4)
-    return world._box_array
 
 
 def _boxes_in_view(boxes: np.ndarray, origin: np.ndarray, axis: np.ndarray, max_depth: float,

@@ -296,6 +296,12 @@ class World:
     def wall_boxes(self) -> list:
         return [box for tent in self.tents for box in tent.walls()]
 
+    def wall_box_array(self) -> np.ndarray:
+        """``wall_boxes`` as one (n, 4) array (xmin, xmax, ymin, ymax), built once."""
+        if getattr(self, "_wall_box_array", None) is None:
+            self._wall_box_array = np.array(self.wall_boxes(), dtype=np.float64).reshape(-1, 4)
+        return self._wall_box_array
+
     def people_at(self, t: float) -> np.ndarray:
         return np.array([p.position(t) for p in self.people]).reshape(-1, 2)
 
