@@ -27,6 +27,11 @@ FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
 
 
+def _table_order(methods) -> list:
+    """``methods`` in Table I's column order: the baseline first."""
+    return [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+
+
 # The worlds drawn with every method's path over the ground truth: one per density, a different mission
 # profile each (trial i runs profile i % 3).
 DRAWN_INDICES = (0, 1, 2)
@@ -75,7 +80,7 @@ def _mean_std(values) -> str:
 
 def summarise(rows: list[dict], densities, methods) -> tuple[list[list[str]], dict]:
     """Table I: per metric and density, one cell per method; and the numbers behind it."""
-    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    order = _table_order(methods)
     table, numbers = [], {}
     metrics = [
         ("SPL", lambda r: [x["spl"] for x in r]),
@@ -134,7 +139,7 @@ def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples
 
 def write_tables(out: Path, rows, densities, methods) -> None:
     table, _ = summarise(rows, densities, methods)
-    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    order = _table_order(methods)
     header = ["Metric", "rho"] + [LABELS.get(m, m) for m in order]
     with (out / "table.csv").open("w", newline="") as f:
         writer = csv.writer(f)
@@ -169,7 +174,7 @@ def write_plots(out: Path, rows, densities, methods) -> None:
     import matplotlib.pyplot as plt
 
     _, numbers = summarise(rows, densities, methods)
-    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    order = _table_order(methods)
     names = sorted({k[0] for k in numbers})
     fig, axes = plt.subplots(2, 3, figsize=(14, 7))
     for ax, name in zip(axes.flat, names):
@@ -197,7 +202,7 @@ def write_path_plots(out: Path, trials, methods) -> Path | None:
 
     from lrm_nav.sim.montecarlo import trial_setting
 
-    order = [m for m in ("none", "noisy_or", "max", "log_odds") if m in methods]
+    order = _table_order(methods)
     drawn = [t for t in drawn_trials(trials) if all(_path_file(out, t.rho, t.index, m).exists() for m in order)]
     if not drawn:
         return None
