@@ -4,11 +4,7 @@ dynamic_layer:
     world_frame: map
     resolution: 0.30
     window_size: 10.0
-    cameras: [cam_left, cam_right]
-    cam_left.xyz: [0.30, 0.28, 0.60]
-    cam_left.rpy: [0.0, 0.35, 0.0]
-    cam_right.xyz: [0.30, -0.28, 0.60]
-    cam_right.rpy: [0.0, 0.35, 0.0]
+    # The cameras and their mounts: config/camera_rig.yaml, given after this file.
     z_min: 0.10             # m above the chair's ground plane
     z_max: 1.80
     static_margin: 0.30     # m: returns this close to a static obstacle are the obstacle
@@ -17,4 +13,4 @@ dynamic_layer:
     max_range: 8.0
     rate: 15.0
     min_points: 3           # returns a cell needs to be a hazard (one noisy pixel is not a person)
-    max_ground_angle: 35.0  # degrees: surfaces rising less steeply are ground (slope patches), not hazards
+    max_ground_angle_deg: 35.0  # degrees: surfaces rising less steeply are ground (slope patches), not hazards

@@ -12,10 +12,12 @@ mppi_controller:
     sigma_v: 0.2
     sigma_w: 0.1
     temperature: 0.4
-    w_risk: 1.0             # weight of sum_t mu over the footprint (1 in the paper)
-    w_terminal: 12.0
-    w_heading: 0.5
-    w_route: 2.0            # beyond the paper: mean distance from the global route (0 turns it off)
+    # The critics that score the rollouts, by name (Nav2's plug-in convention); each has weight, power, enabled.
+    critics: [risk, terminal, heading, route]
+    risk.weight: 1.0        # weight of sum_t mu over the footprint (1 in the paper)
+    terminal.weight: 12.0   # lambda_term
+    heading.weight: 0.5     # lambda_hdg
+    route.weight: 2.0       # beyond the paper: mean distance from the global route
     # Limits: the Q500M envelope for patient transport (config/q500m.yaml).
     v_max: 0.8
     v_min: 0.0              # no reversing: the cameras face forward
@@ -44,3 +46,4 @@ mppi_controller:
     lookahead: 0.0            # with terminal_cost_to_go false: m along the route MPPI aims at; 0: v_max * H * dt
     seed: 0
     noise_bank: 16384         # pre-drawn noise sequences; 0 draws fresh noise every cycle
+    noise_refresh: 32

@@ -11,6 +11,6 @@ mppi_controller:
     sigma_v: 0.2
     sigma_w: 0.1
     temperature: 0.4
-    w_risk: 1.0
-    w_terminal: 12.0
-    w_heading: 0.5
+    risk.weight: 1.0
+    terminal.weight: 12.0
+    heading.weight: 0.5

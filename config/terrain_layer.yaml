@@ -4,12 +4,7 @@ terrain_layer:
     world_frame: map
     resolution: 0.30
     window_size: 10.0
-    # The Q500M's two Orbbec Gemini 336L on the seat rails, facing forward (camera body frame on base_link).
-    cameras: [cam_left, cam_right]
-    cam_left.xyz: [0.30, 0.28, 0.60]
-    cam_left.rpy: [0.0, 0.35, 0.0]
-    cam_right.xyz: [0.30, -0.28, 0.60]
-    cam_right.rpy: [0.0, 0.35, 0.0]
+    # The cameras and their mounts: config/camera_rig.yaml, given after this file.
     # segformer: run SegFormer on <ns>/color/image_raw; topic: take <ns>/segmentation/image_raw.
     label_source: segformer
     # A local Hugging Face folder (save_pretrained): SegFormer-B2 fine-tuned on ADE20K on the chair's GPU,

@@ -19,8 +19,11 @@ from launch_ros.actions import Node
 def generate_launch_description():
     config = os.path.join(get_package_share_directory("lrm_nav"), "config")
 
+    # Every node gets its own file, then the shared hardware files (the cameras, the chair's envelope).
+    shared = [os.path.join(config, name) for name in ("camera_rig.yaml", "q500m_envelope.yaml")]
+
     def params(name, **overrides):
-        return [os.path.join(config, name), overrides] if overrides else [os.path.join(config, name)]
+        return [os.path.join(config, name)] + shared + ([overrides] if overrides else [])
 
     args = [
         DeclareLaunchArgument("sim", default_value="true", description="run field_sim in place of the chair"),

@@ -2,6 +2,7 @@
 
 Our stand-in for ``ros2 launch`` (``launch/lrm_nav.launch.py`` is the same graph for Jazzy installs)::
 
+    shared_params: [camera_rig.yaml, q500m_envelope.yaml]   # given to every node after its own (the default)
     nodes:                                  # each a console script with its params
       - {executable: risk_fusion, params_file: risk_fusion.yaml, params: {method: noisy_or}}
     missions_file: missions.yaml            # optional: the missions to run, in order
@@ -26,6 +27,7 @@ from pathlib import Path
 
 import yaml
 
+from lrm_nav.io.config import SHARED_FILES
 from lrm_nav.io.paths import config_path
 from lrm_nav.process import NodeProcess
 
@@ -145,10 +147,11 @@ class Bringup:
 
     def start(self) -> None:
         width = max(len(n.get("name", n["executable"])) for n in self.spec["nodes"])
+        shared = [resolve(f, self.base) for f in self.spec.get("shared_params", SHARED_FILES)]
         for entry in self.spec["nodes"]:
             name = entry.get("name", entry["executable"])
-            params_file = resolve(entry["params_file"], self.base) if entry.get("params_file") else None
-            proc = NodeProcess(entry["executable"], params_file=params_file, params=entry.get("params"),
+            own = [resolve(entry["params_file"], self.base)] if entry.get("params_file") else []
+            proc = NodeProcess(entry["executable"], params_file=own + shared, params=entry.get("params"),
                                log_path=(self.log_dir / f"{name}.log") if self.log_dir else None,
                                stream_prefix=None if self.quiet else f"[{name:<{width}}] ",
                                node_name=entry.get("name"))

@@ -16,31 +16,30 @@ from pathlib import Path
 import yaml
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.sim.hospital import generate_world
+from lrm_nav.io.config import load_stack
+from lrm_nav.sim.world import generate_world
+from lrm_nav.world_files import WorldFiles, load_layout, method_overrides, site_extent, site_overrides, write_world
 
 
-def bringup_spec(world, files: dict, method: str, missions=("intake", "transfer", "egress"),
-                 camera_size=(64, 48)) -> dict:
-    xmin, ymin, xmax, ymax = world.extent
-    extent = [xmin, ymin, xmax, ymax]
+# The demo's graph, in bring-up order; each node with its params file in config/.
+NODES = (("field_sim", "field_sim.yaml"), ("slope_layer", "slope_layer.yaml"), ("static_layer", "static_layer.yaml"),
+         ("terrain_layer", "terrain_layer.yaml"), ("dynamic_layer", "dynamic_layer.yaml"),
+         ("risk_fusion", "risk_fusion.yaml"), ("mppi_controller", "mppi_controller.yaml"))
+
+
+def bringup_spec(world, files: WorldFiles, method: str, missions, resolution: float, camera_size=None) -> dict:
+    """The demo's bringup: field_sim, the four layers, risk_fusion and mppi_controller on ``world`` and its
+    ``files``, fusing by ``method``; ``camera_size`` (w, h) in place of field_sim.yaml's."""
+    params = site_overrides(world, files, resolution)
+    for node, values in method_overrides(method).items():
+        params.setdefault(node, {}).update(values)
+    if camera_size:
+        params["field_sim"].update(camera_width=camera_size[0], camera_height=camera_size[1])
     places = {name: list(world.place(name)) for name in
               ("triage", "discharge", "staging", *[t.name for t in world.tents], *[f"{t.name}_door" for t in world.tents])}
     return {
         "world_frame": "map",
-        "nodes": [
-            {"executable": "field_sim", "params_file": "field_sim.yaml",
-             "params": {"seed": world.seed, "rho": world.rho, "camera_width": camera_size[0],
-                        "camera_height": camera_size[1]}},
-            {"executable": "slope_layer", "params_file": "slope_layer.yaml",
-             "params": {"dem_file": files["dem"], "dem_origin": files["dem_origin"], "extent": extent}},
-            {"executable": "static_layer", "params_file": "static_layer.yaml",
-             "params": {"map_file": files["ply"], "extent": extent, "keepout": json.dumps(world.keepouts)}},
-            {"executable": "terrain_layer", "params_file": "terrain_layer.yaml", "params": {"label_source": "topic"}},
-            {"executable": "dynamic_layer", "params_file": "dynamic_layer.yaml"},
-            {"executable": "risk_fusion", "params_file": "risk_fusion.yaml", "params": {"method": method}},
-            {"executable": "mppi_controller", "params_file": "mppi_controller.yaml",
-             "params": {"route_method": method}},
-        ],
+        "nodes": [{"executable": node, "params_file": file, "params": params.get(node, {})} for node, file in NODES],
         "missions_file": "missions.yaml",
         "missions": list(missions),
         "places": places,
@@ -49,7 +48,7 @@ def bringup_spec(world, files: dict, method: str, missions=("intake", "transfer"
 
 def main(argv=None) -> int:
     from lrm_nav.bringup import run
-    from lrm_nav.sim.recorder import MissionRecorder
+    from lrm_nav.recorder import MissionRecorder
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out", help="output folder (default: out); results go in <out>/demo")
@@ -61,13 +60,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     out = Path(args.out) / "demo"
     out.mkdir(parents=True, exist_ok=True)
-    world = generate_world(args.seed, args.rho)
-    files = world.write(out / "world")
-    spec = bringup_spec(world, files, args.method, args.missions)
+    world = generate_world(args.seed, args.rho, load_layout())
+    files = write_world(world, out / "world")
+    resolution = load_stack().fusion.fusion.window.resolution
+    spec = bringup_spec(world, files, args.method, args.missions, resolution=resolution)
     spec_path = out / "bringup.yaml"
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     print(f"demo: field hospital seed {args.seed}, rho {args.rho}, {args.method}; missions {args.missions}", flush=True)
-    site = GridGeometry.covering(*world.extent, 0.3)
+    site = GridGeometry.covering(*site_extent(world, resolution), resolution)
     recorders = []
 
     def recorder(node):

@@ -9,12 +9,13 @@ that ``risk_fusion`` runs. Writes ``<out>/fusion_demo.png`` and prints a summary
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
 
 from lrm_nav.core.fused_map import LAYER_NAMES, FusionSettings, RiskFuser
-from lrm_nav.core.fusion import FUSION_METHODS, to_risk_percent
+from lrm_nav.core.fusion import FUSION_METHODS, FusionRule, to_risk_percent
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.viz import panel, risk_tile, write_png
 
@@ -68,7 +69,7 @@ def main(argv=None) -> int:
     print(f"fused window: {window.width}x{window.height} cells of {window.resolution} m around {CHAIR}")
     print(f"{'method':<10} {'time (ms)':>9} {'mud+ramp cell':>14} {'cells >= 30':>12} {'lethal cells':>13}")
     for method in FUSION_METHODS:
-        fuser.settings.method = method
+        fuser.settings = dataclasses.replace(fuser.settings, rule=FusionRule(method))
         start = time.perf_counter()
         mu, _ = fuser.fuse_at(*CHAIR)
         elapsed = (time.perf_counter() - start) * 1e3

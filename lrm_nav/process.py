@@ -31,15 +31,17 @@ def executable(name: str) -> str:
 
 
 class NodeProcess:
-    """One node process: ``name`` [--ros-args --params-file FILE -p k:=v ...], log captured to ``log_path``."""
+    """One node process: ``name`` [--ros-args --params-file FILE ... -p k:=v ...], log captured to
+    ``log_path``. ``params_file`` is one file or a list, given in order (later ones override)."""
 
     def __init__(self, name: str, params_file=None, params: dict | None = None, env: dict | None = None,
                  log_path=None, ros_args: list | None = None, stream_prefix: str | None = None, node_name=None):
         self.name = name
         self.stream_prefix = stream_prefix  # print the node's output live, each line behind this prefix
         args = [executable(name), "--ros-args"]
-        if params_file is not None:
-            args += ["--params-file", str(params_file)]
+        files = [] if params_file is None else params_file if isinstance(params_file, (list, tuple)) else [params_file]
+        for path in files:
+            args += ["--params-file", str(path)]
         for key, value in (params or {}).items():
             args += ["-p", f"{key}:={_param_text(value)}"]
         if node_name:

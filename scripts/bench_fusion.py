@@ -15,7 +15,7 @@ import numpy as np
 
 from lrm_nav.benchmark import median_ms
 from lrm_nav.core.fused_map import FusionSettings, RiskFuser
-from lrm_nav.core.fusion import fuse
+from lrm_nav.core.fusion import NOISY_OR, FusionRule, fuse
 from lrm_nav.core.grid import GridGeometry
 
 LETHAL = [False, False, True, True]  # slope, terrain, static, dynamic
@@ -42,9 +42,9 @@ def bench_core(size: int, repeats: int, target_ms: float) -> None:
     rng = np.random.default_rng(size)
     stack = rng.integers(0, 101, size=(4, size, size)).astype(np.float32)
     stack[rng.random(stack.shape) < 0.05] = np.nan
-    ours = median_ms(lambda: fuse(stack, "noisy_or", lethal_layers=LETHAL), repeats) / 1e3
+    ours = median_ms(lambda: fuse(stack, FusionRule(NOISY_OR), lethal_layers=LETHAL), repeats) / 1e3
     reference = median_ms(lambda: loop_noisy_or(stack), 1 if size > 100 else 5, warmup=size <= 100) / 1e3
-    np.testing.assert_allclose(fuse(stack, "noisy_or", lethal_layers=LETHAL), loop_noisy_or(stack), atol=1e-5)
+    np.testing.assert_allclose(fuse(stack, FusionRule(NOISY_OR), lethal_layers=LETHAL), loop_noisy_or(stack), atol=1e-5)
     print(f"fuse 4 layers {size}x{size:<5}  median {ours * 1e3:8.3f} ms   target < {target_ms:g} ms "
           f"({'met' if ours * 1e3 < target_ms else 'MISSED'})   per-cell loop {reference * 1e3:9.1f} ms   "
           f"speed-up x{reference / ours:,.0f}")

@@ -19,6 +19,7 @@ from lrm_nav.benchmark import median_ms
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.layers.dynamic import DynamicMapper
 from lrm_nav.core.layers.terrain import CostTable, TerrainMapper
+from lrm_nav.io.config import load_stack
 
 BUDGET_MS = 1000.0 / 15.0  # the paper's terrain and dynamic layers refresh at 15 Hz
 
@@ -49,11 +50,12 @@ def scene_frame():
 def bench_back_projection(repeats: int) -> None:
     camera, k, depth, labels = scene_frame()
     table = CostTable(["c"] * 150, np.full(150, 100.0, np.float32))
-    terrain = TerrainMapper(table, 10.0, 0.30, 5.0, 0.3, 8.0)
-    dynamic = DynamicMapper(10.0, 0.30)
+    stack = load_stack()  # the shipped config's layers
+    terrain = TerrainMapper(table, stack.terrain.camera.window, stack.terrain.terrain)
+    dynamic = DynamicMapper(stack.dynamic.camera.window, stack.dynamic.dynamic)
     pose = Pose3.planar(1.0, 2.0, 0.3)
     valid = np.isfinite(depth).mean()
-    t_back = median_ms(lambda: camera.back_project(depth, k, pose, 0.3, 8.0), repeats)
+    t_back = median_ms(lambda: camera.back_project(depth, k, pose, stack.terrain.terrain.depth), repeats)
     t_terrain = median_ms(lambda: terrain.add_frame(camera, labels, depth, k, pose, 0.0), repeats)
     t_dynamic = median_ms(lambda: dynamic.add_frame(camera, depth, k, pose, 0.0), repeats)
     print(f"640x480 frame, {100 * valid:.0f}% valid depth:")

@@ -18,9 +18,10 @@ import numpy as np  # noqa: E402
 
 from lrm_nav.benchmark import median_ms  # noqa: E402
 from lrm_nav.core.grid import GridGeometry  # noqa: E402
-from lrm_nav.core.mppi.critics import BLOCKED, FootprintCostMap  # noqa: E402
+from lrm_nav.core.mppi.costmap import IN_CLEARANCE, FootprintCostMap  # noqa: E402
+from lrm_nav.core.mppi.critics import CriticsSettings  # noqa: E402
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings  # noqa: E402
-from lrm_nav.core.q500m import Footprint  # noqa: E402
+from lrm_nav.core.mppi.controller import ControllerSettings  # noqa: E402
 
 STATE = (1.0, 0.2, 0.1)
 TARGET = (4.0, 0.0)
@@ -33,11 +34,15 @@ def problem() -> FootprintCostMap:
     mu = np.zeros(window.shape, np.float32)
     mu[(np.abs(x - 2.6) < 0.3) & (np.abs(y - 0.2) < 0.3)] = 1.0  # a post
     mu[(x > 3.2) & (x < 3.8)] = 0.5  # a band of 5-8 degree slope
-    return FootprintCostMap(mu, window, Footprint())
+    return FootprintCostMap(mu, window, ControllerSettings().footprint_model())
+
+
+# The paper's three terms only (risk, terminal distance, heading), as the reference solves.
+PAPER_CRITICS = CriticsSettings(critics=("risk", "terminal", "heading"))
 
 
 def ours(costmap, samples, horizon, noise_bank):
-    opt = MPPIOptimizer(MPPISettings(samples=samples, horizon=horizon, noise_bank=noise_bank))
+    opt = MPPIOptimizer(MPPISettings(samples=samples, horizon=horizon, noise_bank=noise_bank), PAPER_CRITICS)
     return lambda: opt.optimize(STATE, (0.3, 0.0), costmap, TARGET)
 
 
@@ -47,6 +52,7 @@ def reference(costmap, samples, horizon):
 
     torch.set_num_threads(1)
     s = MPPISettings(samples=samples, horizon=horizon)
+    weights = PAPER_CRITICS
     table = torch.from_numpy(costmap.table)
     offsets = torch.from_numpy(costmap.offsets)
     inv = 1.0 / costmap.fine_resolution
@@ -64,13 +70,13 @@ def reference(costmap, samples, horizon):
         col = ((px - costmap._x0) * inv).clamp(0, costmap._max_u).long()
         row = ((py - costmap._y0) * inv).clamp(0, costmap._max_v).long()
         value = table[row * costmap._stride + col].max(dim=1).values
-        return torch.where(value >= float(BLOCKED), torch.full_like(value, 1e6), value * s.w_risk)
+        return torch.where(value >= float(IN_CLEARANCE), torch.full_like(value, 1e6), value * weights.risk.weight)
 
     def terminal(states, actions):
         last = states[..., -1, :]
         dx, dy = TARGET[0] - last[..., 0], TARGET[1] - last[..., 1]
         error = torch.remainder(torch.atan2(dy, dx) - last[..., 2] + torch.pi, 2 * torch.pi) - torch.pi
-        return s.w_terminal * torch.hypot(dx, dy) + s.w_heading * error ** 2
+        return weights.terminal.weight * torch.hypot(dx, dy) + weights.heading.weight * error ** 2
 
     mppi = MPPI(dynamics, footprint_cost, 3, torch.diag(torch.tensor([s.sigma_v ** 2, s.sigma_w ** 2])),
                 num_samples=samples, horizon=horizon, lambda_=s.temperature, terminal_state_cost=terminal,

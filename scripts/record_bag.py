@@ -23,8 +23,10 @@ def main(argv=None) -> int:
     from lrm_nav.bringup import run
     from lrm_nav.demo import bringup_spec
     from lrm_nav.io.bags import TopicRecorder
+    from lrm_nav.io.config import load_stack
     from lrm_nav.io.paths import config_path
-    from lrm_nav.sim.hospital import generate_world
+    from lrm_nav.sim.world import generate_world
+    from lrm_nav.world_files import load_layout, write_world
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="the bag folder to create")
@@ -39,17 +41,19 @@ def main(argv=None) -> int:
     if out.exists():
         shutil.rmtree(out)
     work = Path(tempfile.mkdtemp(prefix="lrm_record_"))
-    world = generate_world(args.seed, 1.0)
-    files = world.write(work / "world")
+    world = generate_world(args.seed, 1.0, load_layout())
+    files = write_world(world, work / "world")
     missions = yaml.safe_load(config_path("missions.yaml").read_text())["missions"]
     mission = dict(missions[args.mission], timeout=args.duration)
     (work / "missions.yaml").write_text(yaml.safe_dump({"missions": {args.mission: mission}}))
-    spec = bringup_spec(world, files, "noisy_or", [args.mission], camera_size=(args.width, args.height))
+    stack = load_stack()
+    spec = bringup_spec(world, files, "noisy_or", [args.mission], stack.fusion.fusion.window.resolution,
+                        camera_size=(args.width, args.height))
     spec["missions_file"] = str(work / "missions.yaml")
     spec_path = work / "bringup.yaml"
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     topics = {"/odom": Odometry, "/goal_pose": PoseStamped}
-    for ns in ("cam_left", "cam_right"):
+    for ns in stack.terrain.camera.rig.cameras:
         topics.update({f"/{ns}/color/image_raw": Image, f"/{ns}/depth/image_raw": Image,
                        f"/{ns}/segmentation/image_raw": Image, f"/{ns}/color/camera_info": CameraInfo})
     recorders = []

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.settings import CameraRig, setting
+
 # Columns: the optical x (right), y (down), z (forward) axes expressed in the body frame.
 R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
@@ -38,6 +40,18 @@ def rotation_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+@dataclass(frozen=True)
+class DepthRange:
+    """The depth returns a camera layer uses: nearer or farther ones are not trusted."""
+
+    min_range: float = setting(0.3, "nearest depth used (the Gemini 336L's minimum)", "m")
+    max_range: float = setting(8.0, "farthest depth used", "m")
+
+    def validate(self) -> None:
+        if not 0.0 < self.min_range < self.max_range:
+            raise ValueError(f"need 0 < min_range < max_range, got {self.min_range}, {self.max_range}")
 
 
 @dataclass(frozen=True)
@@ -81,6 +95,18 @@ class Pose3:
         return Pose3(self.rotation @ other.rotation, self.rotation @ other.translation + self.translation)
 
 
+def depth_from_millimetres(depth_mm: np.ndarray) -> np.ndarray:
+    """16UC1 depth (whole millimetres, 0 no return) in metres, float32 with NaN for no return."""
+    depth = depth_mm.astype(np.float32) * np.float32(0.001)
+    depth[depth_mm == 0] = np.nan
+    return depth
+
+
+def rig_cameras(rig: CameraRig) -> dict:
+    """ns -> DepthCamera for every camera of the rig, each at its mount."""
+    return {ns: DepthCamera(Pose3.from_xyz_rpy(rig.mount(ns).xyz, rig.mount(ns).rpy)) for ns in rig.cameras}
+
+
 class DepthCamera:
     """One mounted camera; back-projects depth images with per-pixel rays cached for its intrinsics."""
 
@@ -99,7 +125,7 @@ class DepthCamera:
         return self._rays
 
     def back_project(self, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
-                     min_range: float, max_range: float) -> Projection:
+                     depth_range: DepthRange) -> Projection:
         """Valid pixels of ``depth_m`` (metres along the optical axis; 0, NaN, inf are no return) to points.
 
         Valid: min_range <= depth <= max_range. Returns their world x, y and their height above the
@@ -112,7 +138,7 @@ class DepthCamera:
         rx, ry = self.optical_rays(intrinsics)
         with np.errstate(invalid="ignore"):
             # NaN compares false and inf exceeds max_range: one test drops every kind of no-return.
-            mask = (depth_m >= min_range) & (depth_m <= max_range)
+            mask = (depth_m >= depth_range.min_range) & (depth_m <= depth_range.max_range)
         d = depth_m[mask].astype(np.float32, copy=False)
         rxv, ryv = rx[mask], ry[mask]
         cam_in_base = Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)

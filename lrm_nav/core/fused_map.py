@@ -6,12 +6,14 @@ node's clock) and asks for the fused window around the chair.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 
-from lrm_nav.core.fusion import FUSION_METHODS, fuse
-from lrm_nav.core.grid import GridGeometry, resample
+from lrm_nav.core.fusion import FusionRule, fuse
+from lrm_nav.core.grid import GridGeometry, WindowSettings, resample
+from lrm_nav.core.settings import check, nested, setting
 
 LAYER_NAMES = ("slope", "terrain", "static", "dynamic")
 # Obstacle layers: their lethal cells stay lethal under every fusion method.
@@ -29,40 +31,42 @@ class LayerGrid:
     received: float
 
 
-@dataclass
+@dataclass(frozen=True)
 class FusionSettings:
-    method: str = "noisy_or"
-    resolution: float = 0.30
-    window_size: float = 10.0
-    stale_timeout: float = 1.0
-    required_layers: tuple = LAYER_NAMES
-    unknown_risk: float = 0.0
-    log_odds_eps: float = 0.01
+    """How the layers are combined, and when the fused map must stop."""
+
+    window: WindowSettings = nested(WindowSettings)
+    rule: FusionRule = nested(FusionRule)
+    stale_timeout: float = setting(1.0, "a live layer older than this stops the fused map", "s")
+    required_layers: tuple[str, ...] = setting(LAYER_NAMES, "layers that must have arrived before the first fused map")
 
     def validate(self) -> None:
         """Raise ValueError with the reason when a setting is unusable."""
-        if self.method not in FUSION_METHODS:
-            raise ValueError(f"method must be one of {', '.join(FUSION_METHODS)}, got {self.method!r}")
-        if not self.resolution > 0.0:
-            raise ValueError(f"resolution must be positive, got {self.resolution}")
-        if not self.window_size >= self.resolution:
-            raise ValueError(f"window_size must be at least one cell, got {self.window_size}")
         if not self.stale_timeout > 0.0:
             raise ValueError(f"stale_timeout must be positive, got {self.stale_timeout}")
         unknown = [n for n in self.required_layers if n not in LAYER_NAMES]
         if unknown:
             raise ValueError(f"required_layers names unknown layers {unknown}; layers are {', '.join(LAYER_NAMES)}")
-        if not 0.0 <= self.unknown_risk <= 1.0:
-            raise ValueError(f"unknown_risk must be in [0, 1], got {self.unknown_risk}")
-        if not 0.0 < self.log_odds_eps < 0.5:
-            raise ValueError(f"log_odds_eps must be in (0, 0.5), got {self.log_odds_eps}")
+
+
+class Blocked(enum.Enum):
+    """Why no fused map may go out."""
+
+    MISSING = "missing"  # a required layer has not arrived yet: waiting, not a fault
+    STALE = "stale"  # a live layer stopped: a fault, the chair must stop
+
+
+@dataclass(frozen=True)
+class Block:
+    kind: Blocked
+    message: str
 
 
 class RiskFuser:
     """Holds the newest grid per layer and fuses them onto the window around a pose."""
 
     def __init__(self, settings: FusionSettings):
-        settings.validate()
+        check(settings)
         self.settings = settings
         self.layers: dict[str, LayerGrid] = {}
 
@@ -74,22 +78,22 @@ class RiskFuser:
             raise ValueError(f"layer {name}: risk shape {risk.shape} does not match geometry {geometry.shape}")
         self.layers[name] = LayerGrid(risk, geometry, now)
 
-    def blocking_reason(self, now: float) -> str | None:
+    def blocking_reason(self, now: float) -> Block | None:
         """Why no fused map may be published now (a required layer missing, a live layer stale), or None."""
         missing = [n for n in self.settings.required_layers if n not in self.layers]
         if missing:
-            return f"waiting for required layers: {', '.join(missing)}"
+            return Block(Blocked.MISSING, f"waiting for required layers: {', '.join(missing)}")
         # The text stays the same while the same layers are stale, so it is logged once, not every cycle.
         stale = [name for name in LAYER_NAMES if name in self.layers and name not in PRECOMPUTED_LAYERS
                  and now - self.layers[name].received > self.settings.stale_timeout]
         if stale:
-            return (f"stale layers: {', '.join(stale)} (no grid for over stale_timeout "
-                    f"{self.settings.stale_timeout:.2f} s); fused map stopped")
+            return Block(Blocked.STALE, f"stale layers: {', '.join(stale)} (no grid for over stale_timeout "
+                                        f"{self.settings.stale_timeout:.2f} s); fused map stopped")
         return None
 
     def window(self, x: float, y: float) -> GridGeometry:
         """The live window geometry centred on the chair at (x, y)."""
-        return GridGeometry.rolling_window(x, y, self.settings.window_size, self.settings.resolution)
+        return self.settings.window.around(x, y)
 
     def fuse_at(self, x: float, y: float) -> tuple[np.ndarray, GridGeometry]:
         """mu_fused (rows, cols, 0..1) over the window centred on (x, y), from every layer held."""
@@ -99,8 +103,5 @@ class RiskFuser:
             stack = np.stack([resample(self.layers[n].risk, self.layers[n].geometry, geometry) for n in names])
         else:
             stack = np.zeros((0,) + geometry.shape, dtype=np.float32)
-        mu = fuse(stack, self.settings.method,
-                  lethal_layers=[n in OBSTACLE_LAYERS for n in names],
-                  unknown_risk=self.settings.unknown_risk,
-                  log_odds_eps=self.settings.log_odds_eps)
+        mu = fuse(stack, self.settings.rule, lethal_layers=[n in OBSTACLE_LAYERS for n in names])
         return mu, geometry

@@ -9,15 +9,18 @@ known obstacle.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from lrm_nav.core.grid import LETHAL
+from lrm_nav.core.settings import setting
 
 NOISY_OR = "noisy_or"
 MAX = "max"
 LOG_ODDS = "log_odds"
 NONE = "none"
 FUSION_METHODS = (NOISY_OR, MAX, LOG_ODDS, NONE)
-
-LETHAL = 100.0
 
 
 def noisy_or(mu: np.ndarray) -> np.ndarray:
@@ -45,40 +48,50 @@ def log_odds(mu: np.ndarray, eps: float) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-evidence))
 
 
-def fuse(
-    stack: np.ndarray,
-    method: str = NOISY_OR,
-    lethal_layers=None,
-    unknown_risk: float = 0.0,
-    log_odds_eps: float = 0.01,
-) -> np.ndarray:
+@dataclass(frozen=True)
+class FusionRule:
+    """Which rule combines the layers, and what it counts for a cell no layer has seen."""
+
+    method: str = setting(NOISY_OR, "fusion rule: noisy_or (the paper's), max (Nav2's default), log_odds, none "
+                                    "(risk-unaware baseline: obstacles only)", dynamic=True, choices=FUSION_METHODS)
+    unknown_risk: float = setting(0.0, "risk counted for never-observed cells", "0..1", dynamic=True)
+    # logit(0.01) = -4.6; a smaller eps only makes a zero layer a stronger veto.
+    log_odds_eps: float = setting(0.01, "log_odds clamp: each mu_i in [eps, 1 - eps]", "0..1", dynamic=True)
+
+    def validate(self) -> None:
+        if self.method not in FUSION_METHODS:
+            raise ValueError(f"unknown fusion method {self.method!r}; expected one of {', '.join(FUSION_METHODS)}")
+        if not 0.0 <= self.unknown_risk <= 1.0:
+            raise ValueError(f"unknown_risk must be in [0, 1], got {self.unknown_risk}")
+        if not 0.0 < self.log_odds_eps < 0.5:
+            raise ValueError(f"log_odds_eps must be in (0, 0.5), got {self.log_odds_eps}")
+
+
+def fuse(stack: np.ndarray, rule: FusionRule, lethal_layers=None) -> np.ndarray:
     """Fuse layers ``stack`` (n, rows, cols; risk 0..100, NaN unknown) into mu_fused (rows, cols) in [0, 1].
 
     ``lethal_layers`` marks (bool per layer) the obstacle layers whose lethal
     cells (100) stay 1.0 under every method, ``none`` included. Unknown cells
-    count as ``unknown_risk`` (0..1).
+    count as ``rule.unknown_risk`` (0..1).
     """
     stack = np.asarray(stack, dtype=np.float32)
     if stack.ndim != 3:
         raise ValueError(f"expected a stack of layers (n, rows, cols), got shape {stack.shape}")
-    if method not in FUSION_METHODS:
-        raise ValueError(f"unknown fusion method {method!r}; expected one of {', '.join(FUSION_METHODS)}")
-    if not (0.0 <= unknown_risk <= 1.0):
-        raise ValueError(f"unknown_risk must be in [0, 1], got {unknown_risk}")
+    rule.validate()
     n_layers, rows, cols = stack.shape
     lethal_layers = np.zeros(n_layers, bool) if lethal_layers is None else np.asarray(lethal_layers, dtype=bool)
     if lethal_layers.shape != (n_layers,):
         raise ValueError(f"lethal_layers needs one flag per layer ({n_layers}), got {lethal_layers.shape}")
-    if n_layers == 0 or method == NONE:
+    if n_layers == 0 or rule.method == NONE:
         fused = np.zeros((rows, cols), dtype=np.float32)
     else:
-        mu = probabilities(stack, unknown_risk)
-        if method == NOISY_OR:
+        mu = probabilities(stack, rule.unknown_risk)
+        if rule.method == NOISY_OR:
             fused = noisy_or(mu)
-        elif method == MAX:
+        elif rule.method == MAX:
             fused = max_rule(mu)
         else:
-            fused = log_odds(mu, log_odds_eps)
+            fused = log_odds(mu, rule.log_odds_eps)
         np.clip(fused, 0.0, 1.0, out=fused)
     for i in np.flatnonzero(lethal_layers):
         np.copyto(fused, np.float32(1.0), where=stack[i] >= LETHAL)

@@ -14,8 +14,42 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.settings import nested, setting
+
 # Lets 10.0 / 0.30 count as 34 cells, not 35 from float noise (33.333...).
 _CELL_EPS = 1e-9
+# The risk of a known obstacle (a grid's 100): it stays lethal through every resampling and fusion rule.
+LETHAL = 100.0
+
+
+@dataclass(frozen=True)
+class FrameSettings:
+    """The one fixed frame every grid and pose is expressed in (there is no tf2 in this stack)."""
+
+    world_frame: str = setting("map", "fixed frame of every grid and pose; other frames are refused")
+
+
+@dataclass(frozen=True)
+class WindowSettings:
+    """The live window every grid node shares: its size and resolution, in ``world_frame``."""
+
+    frame: FrameSettings = nested(FrameSettings)
+    resolution: float = setting(0.30, "cell size of the live windows (the paper's 0.30 m)", "m")
+    window_size: float = setting(10.0, "side of the square live window centred on the chair", "m")
+
+    @property
+    def world_frame(self) -> str:
+        return self.frame.world_frame
+
+    def validate(self) -> None:
+        if not self.resolution > 0.0:
+            raise ValueError(f"resolution must be positive, got {self.resolution}")
+        if not self.window_size >= self.resolution:
+            raise ValueError(f"window_size must be at least one cell, got {self.window_size}")
+
+    def around(self, x: float, y: float) -> GridGeometry:
+        """The window geometry centred on (x, y)."""
+        return GridGeometry.rolling_window(x, y, self.window_size, self.resolution)
 
 
 @dataclass(frozen=True)
@@ -167,3 +201,17 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
     values = sample(np.asarray(data, dtype=np.float32), src, x, y)
     # fmax ignores NaN unless every operand is NaN: the max over the known samples.
     return np.fmax.reduce(values.reshape(dst.height, dst.width, k * k), axis=2).astype(np.float32)
+
+
+def quantise_risk(risk: np.ndarray) -> np.ndarray:
+    """A float risk grid (NaN unknown) as an ``OccupancyGrid`` carries it: int8, -1 unknown, else
+    round(clip(risk, 0, 100)) with halves rounded up."""
+    values = np.asarray(risk, dtype=np.float32)
+    return np.where(np.isnan(values), -1, np.floor(np.clip(values, 0.0, 100.0) + 0.5)).astype(np.int8)
+
+
+def risk_from_cells(cells: np.ndarray) -> np.ndarray:
+    """int8 cells (-1 unknown, 0..100) back to float32 risk with NaN unknown."""
+    risk = np.asarray(cells).astype(np.float32)
+    risk[risk < 0] = np.nan
+    return risk

@@ -7,10 +7,10 @@ from collections import deque
 
 
 class PoseHistory:
-    """(time s, pose) pairs in arrival order, the last ``horizon`` seconds of them."""
+    """(time s, pose) pairs in arrival order, the last ``keep_seconds`` of them."""
 
-    def __init__(self, horizon: float = 2.0):
-        self.horizon = horizon
+    def __init__(self, keep_seconds: float):
+        self.keep_seconds = keep_seconds
         self._times: deque = deque()
         self._poses: deque = deque()
 
@@ -21,7 +21,7 @@ class PoseHistory:
             self._poses.clear()
         self._times.append(t)
         self._poses.append(pose)
-        while self._times and self._times[0] < t - self.horizon:
+        while self._times and self._times[0] < t - self.keep_seconds:
             self._times.popleft()
             self._poses.popleft()
 

@@ -6,23 +6,27 @@ the defaults here match that file.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.settings import nested, setting
+
 
 @dataclass(frozen=True)
 class Envelope:
-    """Speed (m/s), yaw rate (rad/s) and their rates of change the chair is allowed."""
+    """Speed, yaw rate and their rates of change the chair is allowed ([M] the manufacturer's figure,
+    [C] a conservative choice for an unescorted patient; config/q500m.yaml gives the sources)."""
 
-    max_speed: float = 0.8
-    max_reverse_speed: float = 0.3
-    max_yaw_rate: float = 0.8
-    max_accel: float = 0.5
-    max_yaw_accel: float = 1.0
+    max_speed: float = setting(0.8, "top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]", "m/s")
+    max_reverse_speed: float = setting(0.3, "top reverse speed [C]", "m/s")
+    max_yaw_rate: float = setting(0.8, "top yaw rate [C]", "rad/s")
+    max_accel: float = setting(0.5, "acceleration, comfortable for a seated patient [C]", "m/s^2")
+    max_yaw_accel: float = setting(1.0, "yaw acceleration [C]", "rad/s^2")
     # Braking when commands stop or are zero: firmer than the comfort acceleration, still patient-safe.
-    max_decel: float = 1.0
+    max_decel: float = setting(1.0, "braking, as on a watchdog stop [C]", "m/s^2")
 
     def validate(self) -> None:
         for name, value in self.__dict__.items():
@@ -49,14 +53,24 @@ class Envelope:
         return v0 + min(max(v1 - v0, -dv), dv), w0 + min(max(w1 - w0, -dw), dw)
 
 
+# The Q500M's outline (m): length and width of the rectangle that holds chair and patient.
+Q500M_OUTLINE = (1.10, 0.62)
+
+
 @dataclass(frozen=True)
 class Footprint:
-    """The chair's outline on ``base_link``: a rectangle, ``x_offset`` from the drive axle to its centre."""
+    """The chair's outline on ``base_link``: a rectangle, ``x_offset`` from the drive axle to its centre,
+    and a safety margin ``padding`` all round (m)."""
 
-    length: float = 1.10
-    width: float = 0.62
-    x_offset: float = 0.0
-    padding: float = 0.05  # safety margin added all round
+    length: float
+    width: float
+    x_offset: float
+    padding: float
+
+    @classmethod
+    def q500m(cls) -> Footprint:
+        """The real Q500M's outline, unpadded: what the simulated chair is and what clearance is measured from."""
+        return cls(Q500M_OUTLINE[0], Q500M_OUTLINE[1], 0.0, 0.0)
 
     def circles(self) -> tuple[np.ndarray, float]:
         """Offsets along the heading (m) of circles that cover the padded rectangle, and their radius.
@@ -92,31 +106,55 @@ def cmd_vel_to_joystick(v: float, w: float, envelope: Envelope) -> tuple[int, in
             int(round(JOYSTICK_FULL_SCALE * max(-1.0, min(1.0, turn)))))
 
 
+@dataclass(frozen=True)
+class DriveSettings:
+    """What stands between ``/cmd_vel`` and the wheels: the envelope and the watchdog."""
+
+    envelope: Envelope = nested(Envelope)
+    cmd_timeout: float = setting(0.5, "without a command for this long the chair brakes to a stop", "s")
+
+    def validate(self) -> None:
+        if not self.cmd_timeout > 0.0:
+            raise ValueError(f"cmd_timeout must be positive, got {self.cmd_timeout}")
+
+
+class Verdict(enum.Enum):
+    """What the gate made of a command."""
+
+    ACCEPTED = "accepted"
+    CLAMPED = "clamped"  # beyond the envelope: taken, clamped to it
+    REFUSED = "refused"  # NaN or infinite: ignored
+
+
 class CommandGate:
     """Between ``/cmd_vel`` and the wheels: the envelope, the acceleration limits and the watchdog.
 
     ``accept`` takes a command (rejecting NaN or infinite ones), ``wheels`` gives each cycle's wheel
     command: the newest accepted one, clamped and rate-limited, or braking to a stop once no command has
-    come for ``timeout`` seconds.
+    come for ``cmd_timeout`` seconds.
     """
 
-    def __init__(self, envelope: Envelope, timeout: float):
-        self.envelope = envelope
-        self.timeout = timeout
+    # Fixed texts: a stream of bad commands is one log line, not one per message.
+    MESSAGES = {Verdict.ACCEPTED: "commands within the envelope",
+                Verdict.CLAMPED: "commands beyond the envelope are clamped to it",
+                Verdict.REFUSED: "ignored a command with NaN or infinite values"}
+
+    def __init__(self, drive: DriveSettings):
+        drive.envelope.validate()
+        drive.validate()
+        self.envelope = drive.envelope
+        self.timeout = drive.cmd_timeout
         self.wanted = (0.0, 0.0)
         self.current = (0.0, 0.0)
         self.last = None
 
-    def accept(self, v: float, w: float, now: float) -> str | None:
-        """Take a command at time ``now``; returns why it was refused or clamped, else None."""
-        # Fixed texts: a stream of bad commands is one log line, not one per message.
+    def accept(self, v: float, w: float, now: float) -> Verdict:
+        """Take a command at time ``now``; says whether it was taken as it is, clamped or refused."""
         if not (math.isfinite(v) and math.isfinite(w)):
-            return "ignored a command with NaN or infinite values"
+            return Verdict.REFUSED
         self.wanted = self.envelope.clamp(v, w)
         self.last = now
-        if self.wanted != (v, w):
-            return "commands beyond the envelope are clamped to it"
-        return None
+        return Verdict.CLAMPED if self.wanted != (v, w) else Verdict.ACCEPTED
 
     def timed_out(self, now: float) -> bool:
         return self.last is None or now - self.last > self.timeout

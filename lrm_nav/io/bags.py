@@ -4,7 +4,25 @@ so what we write ``ros2 bag`` reads, and any ``common_interfaces`` message in a 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
 from pathlib import Path
+
+from lrm_nav.core.settings import setting
+
+
+@dataclass(frozen=True)
+class BagReplaySettings:
+    """``bag_replay``: which bag, how fast, which topics."""
+
+    bag: str = setting("", "a rosbag2 folder (mcap or sqlite3) or its .mcap / .db3 file")
+    rate: float = setting(1.0, "playback speed factor")
+    loop: bool = setting(False, "start again at the end")
+    topics: tuple[str, ...] = setting((), "topics to play; empty: all")
+    clock: bool = setting(False, "publish the bag's time on /clock")
+
+    def validate(self) -> None:
+        if not self.rate > 0.0:
+            raise ValueError(f"rate must be positive, got {self.rate}")
 
 
 class BagError(RuntimeError):

@@ -1,4 +1,4 @@
-"""The RGB-D camera inputs the camera layers (terrain, dynamic) share: parameters, subscriptions, pairing.
+"""The RGB-D camera inputs the camera layers (terrain, dynamic) share: subscriptions, pairing, poses.
 
 Per camera namespace ``ns``: ``ns/depth/image_raw``, ``ns/color/camera_info``
 and, as needed, ``ns/color/image_raw`` or ``ns/segmentation/image_raw``. The
@@ -12,42 +12,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
-from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
+from lrm_nav.core.camera import Intrinsics
 from lrm_nav.io.image_msg import (ImageMessageError, color_from_msg, depth_from_msg, intrinsics_from_msg,
                                   labels_from_msg)
 from lrm_nav.core.pose_history import PoseHistory
 from lrm_nav.io.pose_msg import PoseMessageError, pose3_from_odometry, stamp_seconds
 from lrm_nav.io.ros import ERROR, OK, WARN
-
-_DOUBLES = ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY)
-# A forward-facing camera on a seat rail: 0.3 m ahead of the drive axle, 0.6 m up, pitched 0.35 rad down.
-DEFAULT_XYZ = [0.3, 0.0, 0.6]
-DEFAULT_RPY = [0.0, 0.35, 0.0]
-
-
-def mount_param(ns: str, key: str) -> str:
-    """The parameter name of camera ``ns``'s ``key`` (xyz or rpy): ``cam_left.xyz`` for ``/cam_left``."""
-    return ns.strip("/").replace("/", ".") + "." + key
-
-
-def declare_cameras(node) -> dict[str, DepthCamera]:
-    """Declare ``cameras`` and each one's ``<ns>.xyz`` / ``<ns>.rpy``; returns ns -> DepthCamera."""
-    node.declare_parameter("cameras", ["camera"])
-    cameras = {}
-    for ns in node.get_parameter("cameras").value:
-        xyz = node.declare_parameter(mount_param(ns, "xyz"), DEFAULT_XYZ, _DOUBLES).value
-        rpy = node.declare_parameter(mount_param(ns, "rpy"), DEFAULT_RPY, _DOUBLES).value
-        if len(xyz) != 3 or len(rpy) != 3:
-            raise ValueError(f"camera {ns}: xyz and rpy need 3 values each, got {list(xyz)} and {list(rpy)}")
-        cameras[ns] = DepthCamera(Pose3.from_xyz_rpy(xyz, rpy))
-    if not cameras:
-        raise ValueError("cameras is empty; name at least one camera namespace")
-    return cameras
 
 
 @dataclass
@@ -62,7 +36,7 @@ class CameraFrame:
 class CameraInputs:
     """Subscribes to every camera's topics and hands out each new, well-formed, paired frame once."""
 
-    def __init__(self, node, status, cameras, image_kind: str | None, sync_slop: float = 0.05):
+    def __init__(self, node, status, cameras, image_kind: str | None, sync_slop: float):
         if image_kind not in (None, "color", "labels"):
             raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
         self._status = status
@@ -145,11 +119,14 @@ class CameraInputs:
 class OdomTracker:
     """``/odom`` into a pose history, so each image is placed where the chair was when it was taken."""
 
-    def __init__(self, node, status, world_frame: str, horizon: float = 2.0):
+    # Seconds of poses kept to place images by their stamp: a camera frame is never this late.
+    KEEP_SECONDS = 2.0
+
+    def __init__(self, node, status, world_frame: str):
         self._node = node
         self._status = status
         self._world_frame = world_frame
-        self.history = PoseHistory(horizon)
+        self.history = PoseHistory(self.KEEP_SECONDS)
         self.received_at = None  # node-clock seconds of the newest good message
         node.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
 

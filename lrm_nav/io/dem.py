@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from lrm_nav.core.geometry import bilinear
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.layers.slope import bilinear, horn_slope_deg, slope_tiers
+from lrm_nav.core.layers.slope import SlopeTiers, horn_slope_deg, slope_tiers
 
 
 class DemError(RuntimeError):
@@ -116,13 +117,51 @@ def sample_on_grid(dem: Dem, values: np.ndarray, geometry: GridGeometry, origin,
     return bilinear(values, col, row)
 
 
-def slope_risk_grid(dem: Dem, origin, yaw: float, extent, resolution: float, bounds, risks):
-    """The slope layer: (risk 0..100 with NaN unknown, geometry) over ``extent`` [xmin, ymin, xmax, ymax]
-    (world m) at ``resolution``. Raises DemError when the DEM covers none of the extent."""
+def slope_risk_grid(dem: Dem, origin, yaw: float, extent, resolution: float, tiers: SlopeTiers):
+    """The slope layer: (risk 0..100 with NaN unknown, geometry, fraction covered) over ``extent`` [xmin,
+    ymin, xmax, ymax] (world m) at ``resolution``. Raises DemError when the DEM covers none of the extent."""
     geometry = GridGeometry.covering(*extent, resolution)
     slope = sample_on_grid(dem, dem_slope_deg(dem), geometry, origin, yaw)
     covered = np.isfinite(slope)
     if not covered.any():
         raise DemError(f"the DEM does not cover the extent {list(extent)} (world m) placed at origin "
                        f"{list(origin)} with yaw {yaw}")
-    return slope_tiers(slope, bounds, risks), geometry, float(covered.mean())
+    return slope_tiers(slope, tiers), geometry, float(covered.mean())
+
+
+@dataclass
+class SlopeMap:
+    """What ``slope_layer`` publishes, and where it came from."""
+
+    risk: np.ndarray
+    geometry: GridGeometry
+    covered: float  # fraction of the extent the DEM covers
+    dem: Dem
+    origin: tuple  # the DEM CRS point that is world (0, 0)
+
+
+def slope_layer_map(settings) -> SlopeMap:
+    """The slope layer of ``SlopeLayerSettings``: its DEM read, placed and tiered over its extent."""
+    if not settings.dem_file:
+        raise DemError("dem_file is not set")
+    dem = read_dem(settings.dem_file)
+    origin = tuple(settings.dem_origin)
+    if origin[0] != origin[0]:  # NaN: not given, so world (0, 0) is the DEM's centre
+        origin = dem_centre(dem)
+    risk, geometry, covered = slope_risk_grid(dem, origin, settings.dem_yaw, settings.area.extent,
+                                              settings.window.resolution, settings.tiers)
+    return SlopeMap(risk, geometry, covered, dem, origin)
+
+
+def write_dem(path, elevation: np.ndarray, transform: tuple, crs: str, nodata: float = -9999.0) -> Path:
+    """A one-band float32 GeoTIFF of ``elevation`` (row 0 the northern edge; NaN written as ``nodata``)
+    with GDAL geotransform ``transform`` (x0, dx, rx, y0, ry, dy) in ``crs``."""
+    import rasterio
+    from rasterio.transform import Affine
+
+    path = Path(path)
+    data = np.where(np.isnan(elevation), nodata, elevation).astype(np.float32)
+    with rasterio.open(path, "w", driver="GTiff", height=data.shape[0], width=data.shape[1], count=1,
+                       dtype="float32", crs=crs, transform=Affine.from_gdal(*transform), nodata=nodata) as ds:
+        ds.write(data, 1)
+    return path

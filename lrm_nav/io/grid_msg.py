@@ -13,7 +13,7 @@ import math
 import numpy as np
 from nav_msgs.msg import OccupancyGrid
 
-from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.grid import GridGeometry, quantise_risk, risk_from_cells
 
 
 class GridMessageError(ValueError):
@@ -72,20 +72,14 @@ def grid_from_msg(msg: OccupancyGrid) -> tuple[np.ndarray, GridGeometry]:
     if bad.any():
         raise GridMessageError(
             f"{int(bad.sum())} cells hold values outside -1..100 (first: {int(raw[bad][0])})")
-    risk = raw.astype(np.float32).reshape(geometry.shape)
-    risk[risk < 0] = np.nan
-    return risk, geometry
+    return risk_from_cells(raw.reshape(geometry.shape)), geometry
 
 
 def msg_from_grid(risk: np.ndarray, geometry: GridGeometry, frame_id: str, stamp=None) -> OccupancyGrid:
     """(risk array 0..100 with NaN unknown, or int8 -1..100; geometry) -> OccupancyGrid in ``frame_id``."""
     if risk.shape != geometry.shape:
         raise ValueError(f"risk shape {risk.shape} does not match the geometry {geometry.shape}")
-    if risk.dtype == np.int8:
-        cells = risk
-    else:
-        values = np.asarray(risk, dtype=np.float32)
-        cells = np.where(np.isnan(values), -1, np.floor(np.clip(values, 0.0, 100.0) + 0.5)).astype(np.int8)
+    cells = risk if risk.dtype == np.int8 else quantise_risk(risk)
     msg = OccupancyGrid()
     msg.header.frame_id = frame_id
     if stamp is not None:

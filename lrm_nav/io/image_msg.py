@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image
 
-from lrm_nav.core.camera import Intrinsics
+from lrm_nav.core.camera import Intrinsics, depth_from_millimetres
 
 
 class ImageMessageError(ValueError):
@@ -49,9 +49,7 @@ def depth_from_msg(msg: Image) -> np.ndarray:
     """Depth in metres (float32, NaN where there is no return)."""
     pixels = _array(msg, DEPTH_ENCODINGS)[..., 0]
     if msg.encoding == "16UC1":
-        depth = pixels.astype(np.float32) * np.float32(0.001)
-        depth[pixels == 0] = np.nan
-        return depth
+        return depth_from_millimetres(pixels)
     depth = pixels.astype(np.float32)
     depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
     return depth

@@ -43,3 +43,19 @@ def pose3_from_odometry(msg, world_frame: str):
 def stamp_seconds(stamp) -> float:
     """A ``builtin_interfaces/Time`` in seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
+
+
+def odometry_msg(stamp, world_frame: str, base_frame: str, position, quaternion, v: float, w: float):
+    """A ``nav_msgs/Odometry`` of the chair: ``position`` (x, y, z) and ``quaternion`` (x, y, z, w) of
+    ``base_frame`` in ``world_frame``, forward speed ``v`` (m/s) and yaw rate ``w`` (rad/s)."""
+    from nav_msgs.msg import Odometry
+
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = world_frame
+    msg.child_frame_id = base_frame
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = (float(c) for c in position)
+    o.x, o.y, o.z, o.w = (float(c) for c in quaternion)
+    msg.twist.twist.linear.x, msg.twist.twist.angular.z = float(v), float(w)
+    return msg

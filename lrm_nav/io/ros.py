@@ -10,6 +10,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from lrm_nav.core.q500m import Verdict
+
 # Precomputed whole maps (slope, static): latched like map_server, so a late subscriber still gets them.
 LATCHED_QOS = QoSProfile(
     depth=1,
@@ -29,6 +31,11 @@ OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
 STALE = DiagnosticStatus.STALE
+
+
+def verdict_level(verdict) -> bytes:
+    """How loud ``/diagnostics`` reports what the command gate made of a command (core.q500m.Verdict)."""
+    return {Verdict.ACCEPTED: OK, Verdict.CLAMPED: WARN, Verdict.REFUSED: ERROR}[verdict]
 
 
 class StatusReporter:

@@ -36,7 +36,7 @@ def resolve_device(device: str) -> str:
 class SegformerSegmenter:
     """A SegFormer model on ``device``; ``segment`` turns a batch of RGB images into class-id images."""
 
-    def __init__(self, model_path, device: str = "auto", input_size=None):
+    def __init__(self, model_path, device: str, input_size=None):
         import torch
         from transformers import SegformerForSemanticSegmentation
 

@@ -11,51 +11,40 @@ import sys
 import threading
 import time
 
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from lrm_nav.io.bags import BagError, message_class, open_bag, read_messages
+from lrm_nav.core.settings import SettingsError
+from lrm_nav.io.bags import BagError, BagReplaySettings, message_class, open_bag, read_messages
 from lrm_nav.io.ros import ERROR, OK, NodeStartupError, StatusReporter, run_node
+from lrm_nav.io.ros_params import declare_settings
 
 
 class BagReplayNode(Node):
     def __init__(self):
         super().__init__("bag_replay")
-        self.declare_parameter("bag", "")
-        self.declare_parameter("rate", 1.0)
-        self.declare_parameter("loop", False)
-        self.declare_parameter("topics", Parameter.Type.STRING_ARRAY)  # typed, no default: [] means all
-        self.declare_parameter("clock", False)
-        p = lambda name: self.get_parameter(name).value  # noqa: E731
         self.status = StatusReporter(self)
-        self.rate = float(p("rate"))
-        self.loop = bool(p("loop"))
         try:
-            self.topics = tuple(t for t in (p("topics") or []) if t)
-        except ParameterUninitializedException:
-            self.topics = ()
-        try:
-            if not self.rate > 0.0:
-                raise BagError(f"rate must be positive, got {self.rate}")
-            if not p("bag"):
+            settings = declare_settings(self, BagReplaySettings)
+            self.rate, self.loop = settings.rate, settings.loop
+            self.topics = tuple(t for t in settings.topics if t)
+            if not settings.bag:
                 raise BagError("bag is not set")
-            self.reader = open_bag(p("bag"))
+            self.reader = open_bag(settings.bag)
             connections = [c for c in self.reader.connections if not self.topics or c.topic in self.topics]
             if not connections:
                 raise BagError(f"nothing to play: the bag has no topic of {list(self.topics)}")
             # Publishers for every topic up front: unknown types fail here, before anything is played.
             self.pubs = {c.topic: self.create_publisher(message_class(c.msgtype), c.topic, 10)
                          for c in connections}
-        except BagError as err:
+        except (SettingsError, BagError) as err:
             raise NodeStartupError(f"bag_replay: {err}") from None
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p("clock") else None
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if settings.clock else None
         self.finished = threading.Event()
         self._thread = threading.Thread(target=self._play, daemon=True)
         self._thread.start()
         self.create_timer(1.0, self.status.publish)
-        self.get_logger().info(f"playing {p('bag')} ({len(self.pubs)} topics, {self.reader.message_count} messages, "
+        self.get_logger().info(f"playing {settings.bag} ({len(self.pubs)} topics, {self.reader.message_count} messages, "
                                f"{self.reader.duration * 1e-9:.1f} s) at x{self.rate}{' looping' if self.loop else ''}")
 
     def _play(self) -> None:

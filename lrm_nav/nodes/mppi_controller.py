@@ -14,84 +14,39 @@ import sys
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
-from lrm_nav.core.mppi.controller import BLOCKED, REACHED, ControllerSettings, NavigationController
-from lrm_nav.core.mppi.optimizer import MPPISettings
-from lrm_nav.core.q500m import Footprint
+from lrm_nav.core.mppi.controller import NavigationController, State
+from lrm_nav.core.settings import SettingsError
+from lrm_nav.core.stack import MPPIControllerSettings
 from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, quaternion_from_yaw
 from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
+from lrm_nav.io.ros_params import declare_settings
 
-_MPPI = ("samples", "horizon", "dt", "sigma_v", "sigma_w", "temperature", "w_risk", "w_terminal", "w_heading", "w_route",
-         "v_max", "v_min", "w_max", "accel", "yaw_accel", "seed", "noise_bank")
+# The controller's state as /lrm/mission/status names it (INTERFACES.md: active, reached, aborted), and
+# how loud /diagnostics says it.
+MISSION_STATE = {State.IDLE: ("active", OK), State.ACTIVE: ("active", OK), State.PAUSED: ("active", WARN),
+                 State.BLOCKED: ("active", WARN), State.REACHED: ("reached", OK)}
 
 
 class MPPIControllerNode(Node):
     def __init__(self):
         super().__init__("mppi_controller")
-        defaults = MPPISettings()
-        for name in _MPPI:
-            self.declare_parameter(name, getattr(defaults, name))
-        self.declare_parameter("goal_tolerance", 0.3)
-        self.declare_parameter("rate", 10.0)
-        # [length, width] of the chair's outline (m), optionally its centre's offset ahead of base_link.
-        self.declare_parameter("footprint", [1.10, 0.62],
-                               ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY))
-        self.declare_parameter("footprint_padding", 0.05)
-        self.declare_parameter("lethal_cost", 100.0)
-        self.declare_parameter("map_timeout", 0.5)
-        self.declare_parameter("odom_timeout", 0.5)
-        self.declare_parameter("route_risk_weight", 10.0)
-        self.declare_parameter("route_method", "noisy_or")
-        self.declare_parameter("replan_period", 1.0)
-        self.declare_parameter("lookahead", 0.0)  # 0: the horizon's reach
-        self.declare_parameter("route_clearance_weight", 3.0)
-        self.declare_parameter("route_clearance_distance", 0.9)
-        self.declare_parameter("terminal_cost_to_go", True)
-        self.declare_parameter("world_frame", "map")
-        self.declare_parameter("use_stamped_cmd_vel", False)
-        p = lambda name: self.get_parameter(name).value  # noqa: E731
         try:
-            mppi = MPPISettings(**{n: type(getattr(defaults, n))(p(n)) for n in _MPPI})
-            mppi.validate()
-            outline = list(p("footprint"))
-            if len(outline) not in (2, 3) or min(outline[:2]) <= 0:
-                raise ValueError(f"footprint must be [length, width] or [length, width, x_offset], got {outline}")
-            footprint = Footprint(outline[0], outline[1], outline[2] if len(outline) == 3 else 0.0,
-                                  float(p("footprint_padding")))
-            settings = ControllerSettings(
-                mppi=mppi, footprint=footprint, goal_tolerance=float(p("goal_tolerance")),
-                lethal_cost=float(p("lethal_cost")), route_risk_weight=float(p("route_risk_weight")),
-                route_method=p("route_method"), replan_period=float(p("replan_period")),
-                lookahead=float(p("lookahead")) or None,
-                route_clearance_weight=float(p("route_clearance_weight")),
-                route_clearance_distance=float(p("route_clearance_distance")),
-                terminal_cost_to_go=bool(p("terminal_cost_to_go")))
-            if settings.route_clearance_weight < 0.0 or not settings.route_clearance_distance > 0.0:
-                raise ValueError("route_clearance_weight must not be negative and route_clearance_distance "
-                                 f"must be positive, got {settings.route_clearance_weight}, "
-                                 f"{settings.route_clearance_distance}")
-            if not 0.0 < settings.lethal_cost <= 100.0:
-                raise ValueError(f"lethal_cost must be in (0, 100], got {settings.lethal_cost}")
-            for name in ("rate", "map_timeout", "odom_timeout", "goal_tolerance"):
-                if not float(p(name)) > 0.0:
-                    raise ValueError(f"{name} must be positive, got {p(name)}")
-        except (ValueError, TypeError) as err:
+            settings = declare_settings(self, MPPIControllerSettings)
+        except SettingsError as err:
             raise NodeStartupError(f"mppi_controller cannot start: {err}") from None
-        self.controller = NavigationController(settings)
-        self.world_frame = p("world_frame")
-        self.map_timeout = float(p("map_timeout"))
-        self.odom_timeout = float(p("odom_timeout"))
+        self.controller = NavigationController(settings.controller)
+        self.world_frame = settings.frame.world_frame
         self.status = StatusReporter(self)
         self.pose = self.velocity = None
         self.odom_at = self.map_at = None
         self.goal_id = 0
         self.mission = None  # the status JSON of the current goal
-        self.stamped = bool(p("use_stamped_cmd_vel"))
+        self.stamped = settings.cmd_vel.use_stamped_cmd_vel
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, "/cmd_vel", LIVE_QOS)
         self.plan_pub = self.create_publisher(Path, "/lrm/mppi/plan", LIVE_QOS)
         self.route_pub = self.create_publisher(Path, "/lrm/route", LIVE_QOS)
@@ -102,11 +57,13 @@ class MPPIControllerNode(Node):
                                      lambda msg, name=name: self._on_precomputed(name, msg), LATCHED_QOS)
         self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
         self.create_subscription(PoseStamped, "/goal_pose", self._on_goal, 10)
-        self.create_timer(1.0 / float(p("rate")), self._on_timer)
+        self.create_timer(1.0 / settings.rate, self._on_timer)
         self.create_timer(1.0, self._heartbeat)
         self._route_sent = None
-        self.get_logger().info(f"MPPI {mppi.samples} x {mppi.horizon} at {p('rate')} Hz, footprint "
-                               f"{footprint.length} x {footprint.width} m")
+        mppi, footprint = settings.controller.mppi, self.controller.footprint
+        self.get_logger().info(f"MPPI {mppi.samples} x {mppi.horizon} at {settings.rate} Hz, footprint "
+                               f"{footprint.length} x {footprint.width} m, critics "
+                               f"{', '.join(settings.controller.critics.critics)}")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -156,20 +113,19 @@ class MPPIControllerNode(Node):
             goal = list(planar_pose(msg.pose, msg.header.frame_id, self.world_frame))
         except PoseMessageError as err:
             self.controller.clear_goal()
-            self._set_status("aborted", f"goal rejected: {err}", goal)
+            self._set_status("aborted", f"goal rejected: {err}", ERROR, goal)
             return
         self.controller.set_goal(*goal)
-        self._set_status("active", "new goal", goal)
+        self._set_status("active", "new goal", OK, goal)
 
     # Output -------------------------------------------------------------------------------------------
-    def _set_status(self, state, reason, goal=None) -> None:
+    def _set_status(self, state: str, reason: str, level, goal=None) -> None:
         goal = goal if goal is not None else (self.mission or {}).get("goal")
         mission = {"mission": f"goal-{self.goal_id}", "goal": [round(float(g), 3) for g in goal] if goal else None,
                    "state": state, "reason": reason}
         if mission != self.mission:
             self.mission = mission
             self.status_pub.publish(String(data=json.dumps(mission)))
-            level = ERROR if state == "aborted" else (WARN if reason.startswith(("paused", "blocked")) else OK)
             self.status.report("mission", level, f"{state}: {reason}")
 
     def _heartbeat(self) -> None:
@@ -207,30 +163,21 @@ class MPPIControllerNode(Node):
 
     def _on_timer(self) -> None:
         now = self._now()
-        if self.controller.goal is None:
-            self._command(0.0, 0.0)
-            return
-        if self.odom_at is None or now - self.odom_at > self.odom_timeout:
-            self._command(0.0, 0.0)
-            self._set_status("active", f"paused: no pose for over odom_timeout {self.odom_timeout} s")
-            return
-        if self.map_at is None or now - self.map_at > self.map_timeout:
-            self._command(0.0, 0.0)
-            self._set_status("active", f"paused: no fused map for over map_timeout {self.map_timeout} s")
-            return
-        decision = self.controller.step(self.pose, self.velocity, now)
+        decision = self.controller.watchdog(now, self.odom_at, self.map_at)
+        if decision is None:
+            decision = self.controller.step(self.pose, self.velocity, now)
         self._command(*decision.command)
+        if decision.state is State.IDLE:
+            return
         if decision.plan is not None:
             self.plan_pub.publish(self._path(decision.plan[:, :2], decision.plan[:, 2]))
         if decision.route is not None and decision.route is not self._route_sent:
             self.route_pub.publish(self._path(decision.route))
             self._route_sent = decision.route
-        if decision.state == REACHED:
-            self._set_status("reached", decision.reason)
-        elif decision.state == BLOCKED:
-            self._set_status("active", f"blocked: {decision.reason}")
-        else:
-            self._set_status("active", decision.reason)
+        state, level = MISSION_STATE[decision.state]
+        reason = decision.reason if decision.state in (State.ACTIVE, State.REACHED) else \
+            f"{decision.state.value}: {decision.reason}"
+        self._set_status(state, reason, level)
 
 
 def main(args=None):

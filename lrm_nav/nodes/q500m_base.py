@@ -7,79 +7,61 @@ stop. The ``fake`` backend is the pymunk-simulated chair; ``luci`` drives the re
 
 from __future__ import annotations
 
-import math
 import sys
 
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 
 from lrm_nav.core.q500m import CommandGate
-from lrm_nav.io.base_backends import (BackendError, FakeBackend, LuciBackend, declare_envelope,
-                                      envelope_from_parameters)
-from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
-
-BACKENDS = ("fake", "luci")
-
+from lrm_nav.core.settings import SettingsError
+from lrm_nav.core.stack import Q500MBaseSettings
+from lrm_nav.io.base_backends import BackendError, LuciBackend
+from lrm_nav.io.pose_msg import odometry_msg
+from lrm_nav.io.ros import LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node, verdict_level
+from lrm_nav.io.ros_params import declare_settings
 
 class Q500MBaseNode(Node):
     def __init__(self):
         super().__init__("q500m_base")
-        self.declare_parameter("backend", "fake")
-        self.declare_parameter("initial_pose", [0.0, 0.0, 0.0],
-                               ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE_ARRAY))
-        self.declare_parameter("scenario", "")
-        declare_envelope(self)
-        self.declare_parameter("mass", 250.0)  # kg, chair and patient
-        self.declare_parameter("cmd_timeout", 0.5)
-        self.declare_parameter("odom_rate", 50.0)
-        self.declare_parameter("world_frame", "map")
-        self.declare_parameter("base_frame", "base_link")
-        self.declare_parameter("use_stamped_cmd_vel", False)
-        p = lambda name: self.get_parameter(name).value  # noqa: E731
         self.status = StatusReporter(self)
         try:
-            self.envelope = envelope_from_parameters(self)
-            for name in ("cmd_timeout", "odom_rate", "mass"):
-                if not float(p(name)) > 0.0:
-                    raise ValueError(f"{name} must be positive, got {p(name)}")
-            pose = list(p("initial_pose"))
-            if len(pose) != 3 or not all(math.isfinite(v) for v in pose):
-                raise ValueError(f"initial_pose must be [x, y, yaw], got {pose}")
-            backend = p("backend")
-            if backend == "fake":
-                self.backend = FakeBackend(p("scenario"), pose, float(p("mass")))
-            elif backend == "luci":
-                self.backend = LuciBackend(self, self.envelope)
+            settings = declare_settings(self, Q500MBaseSettings)
+            drive = settings.driver.drive
+            if settings.backend == "fake":
+                from lrm_nav.sim.fake_base import FakeBackend
+                from lrm_nav.sim.scenario import ScenarioError
+
+                try:
+                    self.backend = FakeBackend(settings.scenario, settings.initial_pose, settings.driver.mass)
+                except ScenarioError as err:
+                    raise BackendError(str(err)) from None
             else:
-                raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-        except (ValueError, BackendError) as err:
+                self.backend = LuciBackend(self, drive.envelope)
+        except (SettingsError, BackendError) as err:
             raise NodeStartupError(f"q500m_base cannot start: {err}") from None
-        self.world_frame = p("world_frame")
-        self.base_frame = p("base_frame")
-        self.cmd_timeout = float(p("cmd_timeout"))
-        self.dt = 1.0 / float(p("odom_rate"))
-        self.gate = CommandGate(self.envelope, self.cmd_timeout)
-        if p("use_stamped_cmd_vel"):
+        self.world_frame = settings.frame.world_frame
+        self.base_frame = settings.base_frame
+        self.cmd_timeout = drive.cmd_timeout
+        self.dt = 1.0 / settings.driver.odom_rate
+        self.gate = CommandGate(drive)
+        if settings.cmd_vel.use_stamped_cmd_vel:
             self.create_subscription(TwistStamped, "/cmd_vel", lambda m: self._on_cmd(m.twist), LIVE_QOS)
         else:
             self.create_subscription(Twist, "/cmd_vel", self._on_cmd, LIVE_QOS)
         self.odom_pub = self.create_publisher(Odometry, "/odom", LIVE_QOS) if self.backend.provides_odometry else None
         self.create_timer(self.dt, self._on_timer)
         self.create_timer(1.0, lambda: self.status.publish({"contacts": self.backend.contacts}))
-        self.get_logger().info(f"Q500M base ({backend}): max {self.envelope.max_speed} m/s, "
-                               f"{self.envelope.max_yaw_rate} rad/s, stop after {self.cmd_timeout} s without commands")
+        envelope = drive.envelope
+        self.get_logger().info(f"Q500M base ({settings.backend}): max {envelope.max_speed} m/s, "
+                               f"{envelope.max_yaw_rate} rad/s, stop after {self.cmd_timeout} s without commands")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cmd(self, twist) -> None:
-        problem = self.gate.accept(twist.linear.x, twist.angular.z, self._now())
-        if problem is None:
-            self.status.report("cmd_vel", OK, "commands within the envelope")
-        else:
-            self.status.report("cmd_vel", ERROR if problem.startswith("ignored") else WARN, problem)
+        verdict = self.gate.accept(twist.linear.x, twist.angular.z, self._now())
+        self.status.report("cmd_vel", verdict_level(verdict), CommandGate.MESSAGES[verdict])
 
     def _on_timer(self) -> None:
         now = self._now()
@@ -93,16 +75,8 @@ class Q500MBaseNode(Node):
         if self.odom_pub is None or state is None:
             return
         x, y, yaw, v, w, z, q = state
-        msg = Odometry()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = self.world_frame
-        msg.child_frame_id = self.base_frame
-        msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = x, y, z
-        o = msg.pose.pose.orientation
-        o.x, o.y, o.z, o.w = q
-        msg.twist.twist.linear.x = v
-        msg.twist.twist.angular.z = w
-        self.odom_pub.publish(msg)
+        self.odom_pub.publish(odometry_msg(self.get_clock().now().to_msg(), self.world_frame, self.base_frame,
+                                           (x, y, z), q, v, w))
 
 
 def main(args=None):

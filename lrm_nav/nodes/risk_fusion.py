@@ -14,55 +14,31 @@ import sys
 from functools import partial
 
 from nav_msgs.msg import OccupancyGrid, Odometry
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
-from lrm_nav.core.fused_map import LAYER_NAMES, PRECOMPUTED_LAYERS, FusionSettings, RiskFuser
-from lrm_nav.core.fusion import FUSION_METHODS, to_risk_percent
+from lrm_nav.core.fused_map import LAYER_NAMES, PRECOMPUTED_LAYERS, Blocked, RiskFuser
+from lrm_nav.core.fusion import to_risk_percent
+from lrm_nav.core.settings import SettingsError
+from lrm_nav.core.stack import RiskFusionSettings
 from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, msg_from_grid
 from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
-
-# Parameters that may change while the node runs (for experiments); the rest are fixed at start-up.
-_DYNAMIC = ("method", "unknown_risk", "log_odds_eps")
+from lrm_nav.io.ros_params import declare_settings
 
 
 class RiskFusionNode(Node):
     def __init__(self):
         super().__init__("risk_fusion")
-        fixed = ParameterDescriptor(read_only=True)
-        self.declare_parameter("method", "noisy_or",
-                               ParameterDescriptor(description=f"one of {', '.join(FUSION_METHODS)}"))
-        self.declare_parameter("resolution", 0.30, fixed)
-        self.declare_parameter("window_size", 10.0, fixed)
-        self.declare_parameter("rate", 10.0, fixed)
-        self.declare_parameter("stale_timeout", 1.0, fixed)
-        self.declare_parameter("required_layers", list(LAYER_NAMES), fixed)
-        self.declare_parameter("unknown_risk", 0.0)
-        self.declare_parameter("log_odds_eps", 0.01)
-        self.declare_parameter("world_frame", "map", fixed)
-
-        p = self.get_parameter
-        settings = FusionSettings(
-            method=p("method").value,
-            resolution=float(p("resolution").value),
-            window_size=float(p("window_size").value),
-            stale_timeout=float(p("stale_timeout").value),
-            required_layers=tuple(p("required_layers").value),
-            unknown_risk=float(p("unknown_risk").value),
-            log_odds_eps=float(p("log_odds_eps").value),
-        )
-        rate = float(p("rate").value)
         try:
-            settings.validate()
-            if not rate > 0.0:
-                raise ValueError(f"rate must be positive, got {rate}")
-        except ValueError as err:
+            # method, unknown_risk and log_odds_eps may change while the node runs (for experiments).
+            settings = declare_settings(self, RiskFusionSettings, on_change=self._on_change)
+        except SettingsError as err:
             raise NodeStartupError(f"invalid parameter: {err}") from None
-        self.world_frame = p("world_frame").value
-        self.period = 1.0 / rate
-        self.fuser = RiskFuser(settings)
+        fusion = settings.fusion
+        self.world_frame = fusion.window.world_frame
+        self.period = 1.0 / settings.rate
+        self.fuser = RiskFuser(fusion)
         self.pose = None
         self.status = StatusReporter(self)
 
@@ -71,12 +47,16 @@ class RiskFusionNode(Node):
             qos = LATCHED_QOS if name in PRECOMPUTED_LAYERS else LIVE_QOS
             self.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", partial(self._on_layer, name), qos)
         self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.timer = self.create_timer(self.period, self._on_timer)
         self.create_timer(1.0, self.status.publish)
         self.get_logger().info(
-            f"fusing {', '.join(LAYER_NAMES)} by {settings.method} into /lrm/risk/fused: "
-            f"{settings.window_size} m window at {settings.resolution} m, {rate} Hz, frame '{self.world_frame}'")
+            f"fusing {', '.join(LAYER_NAMES)} by {fusion.rule.method} into /lrm/risk/fused: "
+            f"{fusion.window.window_size} m window at {fusion.window.resolution} m, {settings.rate} Hz, "
+            f"frame '{self.world_frame}'")
+
+    def _on_change(self, settings: RiskFusionSettings) -> None:
+        self.fuser.settings = settings.fusion
+        self.get_logger().info(f"fusion rule changed: {settings.fusion.rule}")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -111,30 +91,14 @@ class RiskFusionNode(Node):
         if self.pose is None:
             self.status.report("fusion", WARN, "waiting for /odom to centre the window")
             return
-        reason = self.fuser.blocking_reason(now)
-        if reason is not None:
-            self.status.report("fusion", ERROR if "stale" in reason else WARN, reason)
+        block = self.fuser.blocking_reason(now)
+        if block is not None:
+            self.status.report("fusion", ERROR if block.kind is Blocked.STALE else WARN, block.message)
             return
         mu, geometry = self.fuser.fuse_at(self.pose[0], self.pose[1])
         self.pub.publish(msg_from_grid(to_risk_percent(mu), geometry, self.world_frame,
                                        self.get_clock().now().to_msg()))
-        self.status.report("fusion", OK, f"publishing {self.fuser.settings.method} fused map")
-
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        settings = self.fuser.settings
-        changes = {}
-        for param in params:
-            if param.name in _DYNAMIC:
-                changes[param.name] = param.value
-        candidate = FusionSettings(**{**settings.__dict__, **changes})
-        try:
-            candidate.validate()
-        except ValueError as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        if changes:
-            self.fuser.settings = candidate
-            self.get_logger().info(f"fusion settings changed: {changes}")
-        return SetParametersResult(successful=True)
+        self.status.report("fusion", OK, f"publishing {self.fuser.settings.rule.method} fused map")
 
 
 def main(args=None):

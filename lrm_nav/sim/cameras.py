@@ -13,7 +13,9 @@ import numpy as np
 
 from lrm_nav.core.camera import R_BODY_OPTICAL, Intrinsics, Pose3
 from lrm_nav.core.compiled import jit
-from lrm_nav.sim.hospital import ADE, PERSON_HEIGHT, PERSON_RADIUS, TENT_HEIGHT, World, grid_height
+from lrm_nav.sim.crowd import PERSON_HEIGHT, PERSON_RADIUS
+from lrm_nav.sim.layout import ADE, TENT_HEIGHT
+from lrm_nav.sim.world import World, grid_height
 
 # A colour per class (RGB), shaded by a little texture so images are not flat.
 COLORS = {ADE["road"]: (150, 135, 115), ADE["path"]: (170, 165, 160), ADE["floor"]: (200, 200, 190),
@@ -27,7 +29,7 @@ def camera_pose(base_in_world: Pose3, mount: Pose3) -> Pose3:
     return base_in_world @ Pose3(mount.rotation @ R_BODY_OPTICAL, mount.translation)
 
 
-def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_range: float = 10.0,
+def render(world: World, optical_in_world: Pose3, k: Intrinsics, t: float, max_range: float,
            step: float = 0.2, people=None, colour: bool = True):
     """(depth m float32 NaN for no return, labels uint8 ADE20K ids, rgb uint8 or None without ``colour``)
     seen at time ``t``, with the people at ``people`` (n, 2), or where their routes put them at ``t``."""

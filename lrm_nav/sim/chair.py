@@ -13,8 +13,10 @@ import math
 import pymunk
 
 from lrm_nav.core.q500m import Footprint
+from lrm_nav.core.stack import BaseDriverSettings
 from lrm_nav.sim.scenario import Scenario
 
+_DRIVER = BaseDriverSettings()  # the chair's mass defaults to the base driver's
 GRAVITY = 9.81
 CHAIR = 1
 OBSTACLE = 2
@@ -24,8 +26,8 @@ PERSON = 3
 class SimulatedChair:
     """A pymunk chair in a scenario; ``step(v, w, dt)`` drives it, ``pose``/``velocity`` read it."""
 
-    def __init__(self, scenario: Scenario | None = None, initial_pose=(0.0, 0.0, 0.0), mass: float = 250.0,
-                 footprint: Footprint = Footprint(), motor_force: float = 600.0):
+    def __init__(self, scenario: Scenario | None = None, initial_pose=(0.0, 0.0, 0.0), mass: float = _DRIVER.mass,
+                 footprint: Footprint = Footprint.q500m(), motor_force: float = 600.0):
         self.scenario = scenario or Scenario()
         self.mass = mass
         self.motor_force = motor_force  # N at the wheels: climbs about 14 degrees with 250 kg on good ground

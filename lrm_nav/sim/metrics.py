@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 
-from lrm_nav.core.mppi.critics import footprint_outline
+from lrm_nav.core.mppi.costmap import footprint_outline
 from lrm_nav.core.q500m import Footprint
 
 
-def outline_points(pose, footprint: Footprint = Footprint(), spacing: float = 0.05) -> np.ndarray:
+def outline_points(pose, footprint: Footprint = Footprint.q500m(), spacing: float = 0.05) -> np.ndarray:
     """Points every ``spacing`` m along the chair's (unpadded) outline at ``pose`` (x, y, yaw)."""
     local = footprint_outline(footprint, spacing)
     c, s = math.cos(pose[2]), math.sin(pose[2])
@@ -18,7 +18,7 @@ def outline_points(pose, footprint: Footprint = Footprint(), spacing: float = 0.
                     axis=1)
 
 
-def clearance(pose, boxes, people, person_radius: float, footprint: Footprint = Footprint()) -> float:
+def clearance(pose, boxes, people, person_radius: float, footprint: Footprint = Footprint.q500m()) -> float:
     """Least distance (m) from the chair's outline to any wall box (xmin, xmax, ymin, ymax) or person
     (a circle); 0 when touching or overlapping."""
     pts = outline_points(pose, footprint)

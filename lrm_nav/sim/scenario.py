@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from lrm_nav.core.geometry import points_in_polygon
+
 
 @dataclass(frozen=True)
 class Terrain:
@@ -60,7 +62,7 @@ class Patch:
         if self.circle is not None:
             cx, cy, r = self.circle
             return (x - cx) ** 2 + (y - cy) ** 2 <= r * r
-        return point_in_polygon(self.polygon, x, y)
+        return points_in_polygon(self.polygon, x, y)
 
 
 @dataclass
@@ -125,17 +127,6 @@ class Scenario:
             a, b, c = hill.height_and_gradient(x, y)
             h, gx, gy = h + a, gx + b, gy + c
         return h, gx, gy
-
-
-def point_in_polygon(polygon: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Even-odd rule, vectorised over the points (few polygon edges, many points)."""
-    inside = np.zeros(np.shape(x), dtype=bool)
-    for (x1, y1), (x2, y2) in zip(polygon, np.roll(polygon, -1, axis=0)):
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < x_at)
-    return inside
 
 
 def _shape(entry: dict, where: str):

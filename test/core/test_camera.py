@@ -5,17 +5,18 @@ import math
 import numpy as np
 import pytest
 
-from lrm_nav.core.camera import (DepthCamera, Intrinsics, Pose3, cell_index, max_into_grid, rotation_quaternion,
+from lrm_nav.core.camera import (DepthCamera, DepthRange, Intrinsics, Pose3, cell_index, max_into_grid, rotation_quaternion,
                                  rotation_rpy)
 from lrm_nav.core.grid import GridGeometry
 
 K = Intrinsics(fx=100.0, fy=100.0, cx=2.0, cy=1.0, width=5, height=3)
+RANGE = DepthRange(min_range=0.3, max_range=8.0)
 
 
 def test_forward_camera_points_by_hand():
     camera = DepthCamera(Pose3.from_xyz_rpy([0.2, 0.0, 0.5], [0.0, 0.0, 0.0]))
     depth = np.full((3, 5), 2.0, dtype=np.float32)
-    proj = camera.back_project(depth, K, Pose3.planar(0.0, 0.0, 0.0), 0.3, 8.0)
+    proj = camera.back_project(depth, K, Pose3.planar(0.0, 0.0, 0.0), RANGE)
     assert proj.mask.all()
     by_pixel = np.stack([proj.x, proj.y, proj.height], axis=1).reshape(3, 5, 3)
     # The principal point looks straight ahead: 2 m in front of the camera.
@@ -31,7 +32,7 @@ def test_chair_pose_and_mount_yaw_compose():
     depth = np.zeros((3, 5), dtype=np.float32)
     depth[1, 2] = 1.0
     chair = Pose3.planar(10.0, 5.0, math.pi / 2)  # the chair faces +y
-    proj = camera.back_project(depth, K, chair, 0.3, 8.0)
+    proj = camera.back_project(depth, K, chair, RANGE)
     assert proj.mask.sum() == 1
     # The chair's left is world -x: camera at (10 - 0.3, 5), seeing 1 m further along -x.
     np.testing.assert_allclose([proj.x[0], proj.y[0]], [8.7, 5.0], atol=1e-5)
@@ -43,7 +44,7 @@ def test_pitched_down_camera_hits_the_ground():
     camera = DepthCamera(Pose3.from_xyz_rpy([0.0, 0.0, 0.5], [0.0, pitch, 0.0]))
     depth = np.zeros((3, 5), dtype=np.float32)
     depth[1, 2] = math.hypot(2.0, 0.5)
-    proj = camera.back_project(depth, K, Pose3.planar(0.0, 0.0, 0.0), 0.3, 8.0)
+    proj = camera.back_project(depth, K, Pose3.planar(0.0, 0.0, 0.0), RANGE)
     np.testing.assert_allclose([proj.x[0], proj.y[0]], [2.0, 0.0], atol=1e-5)
     assert proj.height[0] == pytest.approx(0.0, abs=1e-5)
 
@@ -52,12 +53,12 @@ def test_invalid_depth_is_dropped():
     camera = DepthCamera(Pose3.from_xyz_rpy([0, 0, 0.5], [0, 0, 0]))
     depth = np.array([[0.0, np.nan, np.inf, 0.2, 0.3], [8.0, 8.01, 1.0, -1.0, 5.0], [1, 1, 1, 1, 1]],
                      dtype=np.float32)
-    proj = camera.back_project(depth, K, Pose3.planar(0, 0, 0), 0.3, 8.0)
+    proj = camera.back_project(depth, K, Pose3.planar(0, 0, 0), RANGE)
     assert proj.mask[0].tolist() == [False, False, False, False, True]
     assert proj.mask[1].tolist() == [True, False, True, False, True]
     assert len(proj.x) == proj.mask.sum()
     with pytest.raises(ValueError, match="does not match camera_info"):
-        camera.back_project(np.ones((4, 5), np.float32), K, Pose3.planar(0, 0, 0), 0.3, 8.0)
+        camera.back_project(np.ones((4, 5), np.float32), K, Pose3.planar(0, 0, 0), RANGE)
 
 
 def test_rotations():

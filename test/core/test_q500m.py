@@ -18,7 +18,7 @@ def test_clamp_and_rate_limit():
 
 
 def test_footprint_circles_cover_the_padded_outline():
-    fp = Footprint(length=1.10, width=0.62, padding=0.05)
+    fp = Footprint(length=1.10, width=0.62, x_offset=0.0, padding=0.05)
     offsets, radius = fp.circles()
     assert len(offsets) == 3 and radius == pytest.approx(0.41, abs=0.005)
     # Every point of the padded rectangle lies inside some circle.
@@ -38,13 +38,13 @@ def test_joystick_conversion():
 
 
 def test_command_gate_watchdog_and_bad_commands():
-    from lrm_nav.core.q500m import CommandGate
+    from lrm_nav.core.q500m import CommandGate, DriveSettings, Verdict
 
-    gate = CommandGate(Envelope(max_speed=0.8, max_accel=0.5, max_decel=1.0), timeout=0.5)
+    gate = CommandGate(DriveSettings(Envelope(max_speed=0.8, max_accel=0.5, max_decel=1.0), cmd_timeout=0.5))
     assert gate.wheels(0.0, 0.1) == (0.0, 0.0)  # nothing yet: stay still
-    assert gate.accept(2.0, 0.0, now=0.0) == "commands beyond the envelope are clamped to it"
+    assert gate.accept(2.0, 0.0, now=0.0) is Verdict.CLAMPED
     assert gate.wheels(0.1, 0.1) == pytest.approx((0.05, 0.0))
-    assert gate.accept(float("nan"), 0.0, now=0.2).startswith("ignored")
+    assert gate.accept(float("nan"), 0.0, now=0.2) is Verdict.REFUSED
     assert gate.wanted == (0.8, 0.0)  # the NaN did not replace the last good command
     for i in range(20):
         gate.wheels(0.2 + 0.1 * i, 0.1)

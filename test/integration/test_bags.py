@@ -9,7 +9,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import OccupancyGrid, Odometry
 from std_msgs.msg import String
 
-from lrm_nav.io.paths import config_path
+from lrm_nav.io.config import node_files
 from lrm_nav.io.ros import LIVE_QOS
 from lrm_nav.process import wait_for
 
@@ -76,12 +76,12 @@ def test_recorded_field_bag_through_layers_fusion_and_controller(ros, launch):
     status = ros.collect(String, "/lrm/mission/status", LIVE_QOS)
     cmds = ros.collect(Twist, "/cmd_vel", LIVE_QOS)
     nodes = [
-        (launch("terrain_layer", params_file=config_path("terrain_layer.yaml"), params={"label_source": "topic"}),
+        (launch("terrain_layer", params_file=node_files("terrain_layer"), params={"label_source": "topic"}),
          "terrain from"),
-        (launch("dynamic_layer", params_file=config_path("dynamic_layer.yaml")), "moving hazards"),
-        (launch("risk_fusion", params_file=config_path("risk_fusion.yaml"),
+        (launch("dynamic_layer", params_file=node_files("dynamic_layer")), "moving hazards"),
+        (launch("risk_fusion", params_file=node_files("risk_fusion"),
                 params={"required_layers": ["terrain", "dynamic"]}), "fusing"),
-        (launch("mppi_controller", params_file=config_path("mppi_controller.yaml")), "MPPI 1000 x 40"),
+        (launch("mppi_controller", params_file=node_files("mppi_controller")), "MPPI 1000 x 40"),
     ]
     # Every node up (and a moment for discovery) before the bag plays: its first goal must not be missed.
     for proc, started in nodes:

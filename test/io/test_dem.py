@@ -10,7 +10,10 @@ from gdal_reference import LIBGDAL, gdaldem_slope
 from rasterio.transform import Affine
 
 from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.layers.slope import SlopeTiers
 from lrm_nav.io.dem import DemError, dem_centre, dem_slope_deg, read_dem, sample_on_grid, slope_risk_grid
+
+TIERS = SlopeTiers()  # the paper's
 
 needs_gdal = pytest.mark.skipif(LIBGDAL is None, reason="rasterio's bundled libgdal not found")
 WGS84_A = 6378137.0
@@ -74,8 +77,7 @@ def test_placement_by_origin_and_yaw(tmp_path):
     # sampling (one more) blur the kink over |y| < 12.5 m.
     assert np.allclose(slope[y < -13.0], ramp, atol=1e-6)
     assert np.allclose(slope[y > 13.0], 0.0, atol=1e-6)
-    risk, geometry, covered = slope_risk_grid(dem, (1000.0, 2100.0), math.pi / 2, [-30, -30, 30, 30], 1.0,
-                                              [5.0, 8.0, 20.0], [0, 50, 80, 100])
+    risk, geometry, covered = slope_risk_grid(dem, (1000.0, 2100.0), math.pi / 2, [-30, -30, 30, 30], 1.0, TIERS)
     assert covered == 1.0
     assert set(np.unique(risk[y < -13.0])) == {50.0}
     assert set(np.unique(risk[y > 13.0])) == {0.0}
@@ -84,8 +86,7 @@ def test_placement_by_origin_and_yaw(tmp_path):
 def test_cells_outside_the_dem_are_unknown(tmp_path):
     path = write_dem(tmp_path / "flat.tif", np.zeros((20, 20)), Affine(1.0, 0, 0.0, 0, -1.0, 20.0))
     dem = read_dem(path)
-    risk, geometry, covered = slope_risk_grid(dem, (10.0, 10.0), 0.0, [-20, -5, 20, 5], 0.5,
-                                              [5.0, 8.0, 20.0], [0, 50, 80, 100])
+    risk, geometry, covered = slope_risk_grid(dem, (10.0, 10.0), 0.0, [-20, -5, 20, 5], 0.5, TIERS)
     x, _ = geometry.cell_centers()
     assert np.isnan(risk[np.abs(x) > 9.0]).all()
     assert (risk[np.abs(x) < 8.0] == 0.0).all()
@@ -94,8 +95,7 @@ def test_cells_outside_the_dem_are_unknown(tmp_path):
 
 def test_geographic_placement_of_the_real_dem():
     dem = read_dem(SHARED_DEM)
-    risk, geometry, covered = slope_risk_grid(dem, dem_centre(dem), 0.0, [-2000, -2000, 2000, 2000], 30.0,
-                                              [5.0, 8.0, 20.0], [0, 50, 80, 100])
+    risk, geometry, covered = slope_risk_grid(dem, dem_centre(dem), 0.0, [-2000, -2000, 2000, 2000], 30.0, TIERS)
     assert covered > 0.5
     assert set(np.unique(risk[np.isfinite(risk)])) <= {0.0, 50.0, 80.0, 100.0}
     assert (risk == 0.0).mean() > 0.5  # mostly flat terrain near Dallas-Fort Worth
@@ -112,4 +112,4 @@ def test_bad_files_give_one_clear_error(tmp_path):
         read_dem(no_crs)
     dem = read_dem(write_dem(tmp_path / "small.tif", np.zeros((5, 5)), Affine(1.0, 0, 0, 0, -1.0, 5.0)))
     with pytest.raises(DemError, match="does not cover the extent"):
-        slope_risk_grid(dem, (0.0, 0.0), 0.0, [100, 100, 110, 110], 1.0, [5.0, 8.0, 20.0], [0, 50, 80, 100])
+        slope_risk_grid(dem, (0.0, 0.0), 0.0, [100, 100, 110, 110], 1.0, TIERS)

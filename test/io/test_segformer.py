@@ -31,11 +31,11 @@ def test_a_random_model_gives_varied_valid_ids_that_depend_on_the_image(tmp_path
 
 def test_missing_model_is_a_clear_error(tmp_path):
     with pytest.raises(SegmenterError, match="no SegFormer model at"):
-        SegformerSegmenter(tmp_path / "nothing")
+        SegformerSegmenter(tmp_path / "nothing", "cpu")
     (tmp_path / "broken").mkdir()
     (tmp_path / "broken" / "config.json").write_text("{}")
     with pytest.raises(SegmenterError):
-        SegformerSegmenter(tmp_path / "broken")
+        SegformerSegmenter(tmp_path / "broken", "cpu")
 
 
 def test_cuda_asked_for_without_a_gpu():

@@ -61,7 +61,7 @@ def test_driving_into_a_standing_person_is_a_person_contact():
 def test_people_give_way_to_the_chair_then_step_round_it_and_walk_on_when_it_is_behind_them():
     import numpy as np
 
-    from lrm_nav.sim.hospital import Crowd, Person
+    from lrm_nav.sim.crowd import Crowd, Person
 
     towards = Person(np.array([[5.0, 0.0], [-15.0, 0.0]]), 1.0, 0.0)  # walks -x from x = 5
     away = Person(np.array([[-0.5, 0.5], [-20.5, 0.5]]), 1.0, 0.0)  # walks -x, the chair just behind it

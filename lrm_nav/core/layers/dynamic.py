@@ -14,15 +14,42 @@ leaves no wall behind. Cells seen empty recently are 0; the rest unknown.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
+from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3
 from lrm_nav.core.compiled import jit
-from lrm_nav.core.grid import GridGeometry, resample
+from lrm_nav.core.grid import LETHAL, GridGeometry, WindowSettings, resample
 from lrm_nav.core.layers.rolling import RollingGrid
+from lrm_nav.core.settings import nested, setting
 
-LETHAL = 100.0
+
+@dataclass(frozen=True)
+class DynamicSettings:
+    """Which depth returns are moving hazards, and how long the layer remembers them."""
+
+    depth: DepthRange = nested(DepthRange)
+    z_min: float = setting(0.10, "lowest return above the chair's ground plane that is a hazard", "m")
+    z_max: float = setting(1.80, "highest return above the chair's ground plane that is a hazard", "m")
+    static_margin: float = setting(0.30, "returns this close to a static obstacle are that obstacle", "m")
+    decay: float = setting(1.0, "how long an unseen hazard is remembered", "s")
+    # Beyond INTERFACES.md: one noisy pixel is not a person.
+    min_points: int = setting(3, "depth returns a cell needs to count as a hazard")
+    # Beyond INTERFACES.md: a slope patch ahead is ground, not a wall (RTAB-Map's normal segmentation).
+    max_ground_angle_deg: float = setting(35.0, "surfaces rising less steeply than this are ground", "deg")
+    max_rays: int = setting(5000, "see-through rays cast per frame (a 640 x 480 frame is subsampled to these)")
+
+    def validate(self) -> None:
+        if not self.z_max > self.z_min:
+            raise ValueError(f"z_max ({self.z_max}) must exceed z_min ({self.z_min})")
+        if self.static_margin < 0.0 or not self.decay > 0.0:
+            raise ValueError(f"static_margin must not be negative and decay must be positive, got "
+                             f"{self.static_margin}, {self.decay}")
+        if self.min_points < 1 or self.max_rays < 1:
+            raise ValueError(f"min_points and max_rays must be at least 1, got {self.min_points}, {self.max_rays}")
+        if not 0.0 < self.max_ground_angle_deg < 90.0:
+            raise ValueError(f"max_ground_angle_deg must be in (0, 90), got {self.max_ground_angle_deg}")
 
 
 def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
@@ -64,19 +91,11 @@ def _see_through(cx, cy, cam_height, rx, ry, ray_heights, step, max_range, z_max
 class DynamicMapper:
     """The dynamic layer's state: detections and see-through evidence on one rolling window."""
 
-    def __init__(self, window_size: float, resolution: float, z_min: float = 0.10, z_max: float = 1.80,
-                 static_margin: float = 0.30, decay: float = 1.0, min_range: float = 0.3, max_range: float = 8.0,
-                 min_points: int = 3, max_rays: int = 5000, max_ground_angle_deg: float = 35.0):
-        self.hits = RollingGrid(window_size, resolution)
-        self.free = RollingGrid(window_size, resolution)
-        self.z_min, self.z_max = z_min, z_max
-        self.static_margin = static_margin
-        self.decay = decay
-        self.min_range, self.max_range = min_range, max_range
-        self.min_points = min_points
-        self.max_rays = max_rays  # see-through rays per frame: a 640x480 frame is subsampled to these
-        # Returns from a surface tilted less than this from level are ground (a slope patch), not a hazard.
-        self.max_ground_angle = math.radians(max_ground_angle_deg)
+    def __init__(self, window: WindowSettings, settings: DynamicSettings):
+        self.hits = RollingGrid(window.window_size, window.resolution)
+        self.free = RollingGrid(window.window_size, window.resolution)
+        self.settings = settings
+        self._max_ground_angle = math.radians(settings.max_ground_angle_deg)
         self.static: tuple[np.ndarray, GridGeometry] | None = None
 
     def set_static(self, risk: np.ndarray, geometry: GridGeometry) -> None:
@@ -87,7 +106,7 @@ class DynamicMapper:
         if self.static is None:
             return np.zeros(window.shape, dtype=bool)
         lethal = resample(self.static[0], self.static[1], window) >= LETHAL
-        return dilate(lethal, int(math.ceil(self.static_margin / window.resolution - 1e-9)))
+        return dilate(lethal, int(math.ceil(self.settings.static_margin / window.resolution - 1e-9)))
 
     def add_frame(self, camera: DepthCamera, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
                   now: float) -> int:
@@ -95,22 +114,23 @@ class DynamicMapper:
         x0, y0 = base_in_world.translation[0], base_in_world.translation[1]
         window = self.hits.recentre(x0, y0)
         self.free.recentre(x0, y0)
-        proj = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range, self.max_range)
-        steep = camera.steep_surface(depth_m, intrinsics, base_in_world, self.max_ground_angle)[proj.mask]
-        band = (proj.height >= self.z_min) & (proj.height <= self.z_max) & steep
+        s = self.settings
+        proj = camera.back_project(depth_m, intrinsics, base_in_world, s.depth)
+        steep = camera.steep_surface(depth_m, intrinsics, base_in_world, self._max_ground_angle)[proj.mask]
+        band = (proj.height >= s.z_min) & (proj.height <= s.z_max) & steep
         cells = proj.cells(window, band)
         counts = np.bincount(cells[cells >= 0], minlength=window.width * window.height)
-        detected = (counts >= self.min_points).reshape(window.shape) & ~self._near_static(window)
+        detected = (counts >= s.min_points).reshape(window.shape) & ~self._near_static(window)
 
         # See-through: sample a subset of rays from the camera to their returns, stopping one cell short.
         cx, cy = float(proj.origin[0]), float(proj.origin[1])
         cam_height = camera.mount.translation[2]
-        stride = max(1, proj.x.size // self.max_rays)
+        stride = max(1, proj.x.size // s.max_rays)
         rx, ry, ray_heights = proj.x[::stride], proj.y[::stride], proj.height[::stride]
         seen_free = np.zeros(window.shape, dtype=bool)
         _see_through(cx, cy, cam_height, np.ascontiguousarray(rx, np.float64), np.ascontiguousarray(ry, np.float64),
-                     np.ascontiguousarray(ray_heights, np.float64), window.resolution / 2.0, self.max_range,
-                     self.z_max, window.origin_x, window.origin_y, window.resolution, seen_free)
+                     np.ascontiguousarray(ray_heights, np.float64), window.resolution / 2.0, s.depth.max_range,
+                     s.z_max, window.origin_x, window.origin_y, window.resolution, seen_free)
         seen_free &= ~detected
         self.hits.set(detected, LETHAL, now)
         self.free.set(seen_free, 0.0, now)
@@ -122,6 +142,7 @@ class DynamicMapper:
         self.free.recentre(x, y)
         hit, free = self.hits.stamp, self.free.stamp
         out = np.full(geometry.shape, np.nan, dtype=np.float32)
-        out[now - np.maximum(hit, free) <= self.decay] = 0.0
-        out[(now - hit <= self.decay) & (hit > free)] = LETHAL
+        decay = self.settings.decay
+        out[now - np.maximum(hit, free) <= decay] = 0.0
+        out[(now - hit <= decay) & (hit > free)] = LETHAL
         return out, geometry

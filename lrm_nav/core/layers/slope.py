@@ -14,11 +14,24 @@ the raster's edge has no slope (NaN), as gdaldem without -compute_edges.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-# Degrees; the paper's tiers: ADA ramp limit, the Q500M's rated 8 degrees, ISO 7176-2 stability.
-DEFAULT_TIER_BOUNDS = (5.0, 8.0, 20.0)
-DEFAULT_TIER_RISKS = (0.0, 50.0, 80.0, 100.0)
+from lrm_nav.core.settings import setting
+
+
+@dataclass(frozen=True)
+class SlopeTiers:
+    """The paper's slope tiers: ADA ramp limit (1:12, about 4.8 degrees), the Q500M's rated 8 degrees,
+    ISO 7176-2 stability about 20 degrees."""
+
+    tier_bounds: tuple[float, ...] = setting((5.0, 8.0, 20.0), "slope tier boundaries, increasing", "deg")
+    tier_risks: tuple[float, ...] = setting((0.0, 50.0, 80.0, 100.0), "risk of each tier (one more than bounds)",
+                                            "0..100")
+
+    def validate(self) -> None:
+        validate_tiers(self.tier_bounds, self.tier_risks)
 
 
 def horn_slope_deg(elevation: np.ndarray, pixel_width_m: float, pixel_height_m: float) -> np.ndarray:
@@ -41,11 +54,11 @@ def horn_slope_deg(elevation: np.ndarray, pixel_width_m: float, pixel_height_m: 
     return out
 
 
-def slope_tiers(slope_deg: np.ndarray, bounds=DEFAULT_TIER_BOUNDS, risks=DEFAULT_TIER_RISKS) -> np.ndarray:
+def slope_tiers(slope_deg: np.ndarray, tiers: SlopeTiers = SlopeTiers()) -> np.ndarray:
     """Risk 0..100 of each slope (degrees): below bounds[0] -> risks[0], [bounds[i-1], bounds[i]) -> risks[i],
     bounds[-1] and above -> risks[-1]; NaN (unknown) stays NaN."""
-    bounds = np.asarray(bounds, dtype=np.float64)
-    risks = np.asarray(risks, dtype=np.float64)
+    bounds = np.asarray(tiers.tier_bounds, dtype=np.float64)
+    risks = np.asarray(tiers.tier_risks, dtype=np.float64)
     validate_tiers(bounds, risks)
     slope = np.asarray(slope_deg, dtype=np.float64)
     risk = risks[np.digitize(np.nan_to_num(slope, nan=0.0), bounds, right=False)]
@@ -62,25 +75,3 @@ def validate_tiers(bounds, risks) -> None:
         raise ValueError(f"tier_risks needs {bounds.size + 1} values for {bounds.size} bounds, got {risks.tolist()}")
     if np.any((risks < 0) | (risks > 100)):
         raise ValueError(f"tier_risks must lie in 0..100, got {risks.tolist()}")
-
-
-def bilinear(values: np.ndarray, col: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation of ``values`` at fractional pixel-centre coordinates (col, row).
-
-    NaN where any of the four neighbours is NaN or the point lies outside the pixel centres.
-    """
-    rows, cols = values.shape
-    col = np.asarray(col, dtype=np.float64)
-    row = np.asarray(row, dtype=np.float64)
-    out = np.full(col.shape, np.nan)
-    if rows < 2 or cols < 2:
-        return out
-    inside = (col >= 0) & (col <= cols - 1) & (row >= 0) & (row <= rows - 1)
-    c, r = col[inside], row[inside]
-    c0 = np.minimum(np.floor(c).astype(np.int64), cols - 2)
-    r0 = np.minimum(np.floor(r).astype(np.int64), rows - 2)
-    tc, tr = c - c0, r - r0
-    top = values[r0, c0] * (1 - tc) + values[r0, c0 + 1] * tc
-    bottom = values[r0 + 1, c0] * (1 - tc) + values[r0 + 1, c0 + 1] * tc
-    out[inside] = top * (1 - tr) + bottom * tr
-    return out

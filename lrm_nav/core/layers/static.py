@@ -9,17 +9,61 @@ no return below ``z_max`` was never observed, unknown (NaN).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+import yaml
 
-from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.geometry import points_in_polygon
+from lrm_nav.core.grid import LETHAL, GridGeometry
+from lrm_nav.core.settings import setting
 
-LETHAL = 100.0
+
+@dataclass(frozen=True)
+class StaticSettings:
+    """The clearance band that makes a point an obstacle, and the zones that are always lethal."""
+
+    z_min: float = setting(0.05, "points below this (world z) are ground", "m")
+    z_max: float = setting(1.80, "points above this are above the chair's clearance with a seated patient", "m")
+    keepout: str = setting("", "biohazard zone boundaries, always lethal: a YAML list of polygons of [x, y] "
+                               "world points, as Nav2 writes footprints", "m")
+
+    def validate(self) -> None:
+        if not self.z_max > self.z_min:
+            raise ValueError(f"z_max ({self.z_max}) must exceed z_min ({self.z_min})")
+        parse_keepouts(self.keepout)
+
+    def keepouts(self) -> list:
+        return parse_keepouts(self.keepout)
 
 
-def static_grid(points: np.ndarray, geometry: GridGeometry, z_min: float, z_max: float) -> np.ndarray:
+def parse_keepouts(text: str) -> list:
+    """``keepout`` as Nav2 writes footprints: a YAML/JSON string, a list of polygons of [x, y] points."""
+    if not text.strip():
+        return []
+    try:
+        polygons = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ValueError(f"keepout is not a list of polygons: {err}") from None
+    if not isinstance(polygons, list):
+        raise ValueError(f"keepout must be a list of polygons [[[x, y], ...], ...], got {text!r}")
+    for polygon in polygons:
+        _polygon_array(polygon)  # raises with the reason when a polygon is malformed
+    return polygons
+
+
+def _polygon_array(polygon) -> np.ndarray:
+    try:
+        poly = np.asarray(polygon, dtype=np.float64)
+    except (TypeError, ValueError):
+        poly = np.zeros((0,))
+    if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.isfinite(poly).all():
+        raise ValueError(f"a keep-out polygon needs at least 3 finite [x, y] points, got {polygon!r}")
+    return poly
+
+
+def static_grid(points: np.ndarray, geometry: GridGeometry, band: StaticSettings) -> np.ndarray:
     """Risk (0, 100 or NaN unknown) of every cell of ``geometry`` from world points (n, 3)."""
-    if not z_max > z_min:
-        raise ValueError(f"z_max ({z_max}) must exceed z_min ({z_min})")
     risk = np.full(geometry.shape, np.nan, dtype=np.float32)
     if len(points) == 0:
         return risk
@@ -28,8 +72,8 @@ def static_grid(points: np.ndarray, geometry: GridGeometry, z_min: float, z_max:
     z = points[inside, 2]
     flat = row[inside] * geometry.width + col[inside]
     cells = risk.reshape(-1)
-    cells[flat[z < z_min]] = 0.0
-    cells[flat[(z >= z_min) & (z <= z_max)]] = LETHAL
+    cells[flat[z < band.z_min]] = 0.0
+    cells[flat[(z >= band.z_min) & (z <= band.z_max)]] = LETHAL
     return risk
 
 
@@ -38,17 +82,9 @@ def polygon_mask(geometry: GridGeometry, polygon) -> np.ndarray:
 
     The edges are drawn too, so a thin keep-out boundary can never be slipped through between cell centres.
     """
-    poly = np.asarray(polygon, dtype=np.float64)
-    if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
-        raise ValueError(f"a keep-out polygon needs at least 3 [x, y] points, got {polygon!r}")
+    poly = _polygon_array(polygon)
     x, y = geometry.cell_centers()
-    inside = np.zeros(geometry.shape, dtype=bool)
-    # Even-odd rule over all edges at once per edge (few edges, many cells).
-    for (x1, y1), (x2, y2) in zip(poly, np.roll(poly, -1, axis=0)):
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < x_at)
+    inside = points_in_polygon(poly, x, y)
     # Edge cells: sample each edge every half cell.
     for (x1, y1), (x2, y2) in zip(poly, np.roll(poly, -1, axis=0)):
         steps = max(2, int(np.ceil(np.hypot(x2 - x1, y2 - y1) / (geometry.resolution / 2))) + 1)
@@ -65,3 +101,8 @@ def apply_keepouts(risk: np.ndarray, geometry: GridGeometry, keepouts) -> np.nda
     for polygon in keepouts:
         out[polygon_mask(geometry, polygon)] = LETHAL
     return out
+
+
+def static_layer(points: np.ndarray, geometry: GridGeometry, settings: StaticSettings) -> np.ndarray:
+    """What ``static_layer`` publishes: the cloud's obstacles on ``geometry`` with the keep-outs lethal."""
+    return apply_keepouts(static_grid(points, geometry, settings), geometry, settings.keepouts())

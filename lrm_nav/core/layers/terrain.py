@@ -8,10 +8,28 @@ it in the newest frame, and a cell out of view keeps its last cost for
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3, max_into_grid
+from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3, max_into_grid
+from lrm_nav.core.grid import WindowSettings
 from lrm_nav.core.layers.rolling import RollingGrid
+from lrm_nav.core.settings import nested, setting
+
+
+@dataclass(frozen=True)
+class TerrainSettings:
+    """How labelled depth pixels become the terrain layer's costs."""
+
+    depth: DepthRange = nested(DepthRange)
+    memory: float = setting(5.0, "how long a cell out of view keeps its last cost", "s")
+    # Beyond INTERFACES.md: an awning or a tent roof is not ground and does not block the chair.
+    max_height: float = setting(1.8, "points higher than this above the chair's ground plane are ignored", "m")
+
+    def validate(self) -> None:
+        if not self.memory > 0.0 or not self.max_height > 0.0:
+            raise ValueError(f"memory and max_height must be positive, got {self.memory}, {self.max_height}")
 
 
 class CostTableError(ValueError):
@@ -63,14 +81,10 @@ class CostTable:
 class TerrainMapper:
     """The terrain layer's state: one rolling window of costs fed by any number of cameras."""
 
-    def __init__(self, table: CostTable, window_size: float, resolution: float, memory: float,
-                 min_range: float, max_range: float, max_height: float = 1.8):
+    def __init__(self, table: CostTable, window: WindowSettings, settings: TerrainSettings):
         self.table = table
-        self.grid = RollingGrid(window_size, resolution)
-        self.memory = memory
-        self.min_range = min_range
-        self.max_range = max_range
-        self.max_height = max_height
+        self.grid = RollingGrid(window.window_size, window.resolution)
+        self.settings = settings
 
     def add_frame(self, camera: DepthCamera, labels: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics,
                   base_in_world: Pose3, now: float) -> int:
@@ -78,10 +92,10 @@ class TerrainMapper:
         if labels.shape != depth_m.shape:
             raise ValueError(f"label image {labels.shape[::-1]} and depth image {depth_m.shape[::-1]} differ in size")
         self.grid.recentre(base_in_world.translation[0], base_in_world.translation[1])
-        proj = camera.back_project(depth_m, intrinsics, base_in_world, self.min_range, self.max_range)
+        proj = camera.back_project(depth_m, intrinsics, base_in_world, self.settings.depth)
         cost = self.table.lookup(labels[proj.mask])
         # Dropped classes, and anything above the chair's clearance (an awning, a tent roof), say nothing.
-        keep = np.isfinite(cost) & (proj.height <= self.max_height)
+        keep = np.isfinite(cost) & (proj.height <= self.settings.max_height)
         frame = max_into_grid(self.grid.geometry, proj.cells(self.grid.geometry, keep), cost[keep])
         seen = np.isfinite(frame)
         self.grid.set(seen, frame, now)
@@ -90,4 +104,4 @@ class TerrainMapper:
     def window(self, x: float, y: float, now: float):
         """(cost grid 0..100 with NaN unknown, geometry) around the chair at (x, y)."""
         geometry = self.grid.recentre(x, y)
-        return self.grid.recent(now, self.memory), geometry
+        return self.grid.recent(now, self.settings.memory), geometry

@@ -6,49 +6,80 @@ precomputed layers, each new fused window and the pose; ``step`` says what to co
 
 from __future__ import annotations
 
+import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
-from lrm_nav.core.mppi.critics import FootprintCostMap, RouteField
+from lrm_nav.core.mppi.costmap import FootprintCostMap
+from lrm_nav.core.mppi.critics import CriticsSettings
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
-from lrm_nav.core.mppi.route import lookahead_point, plan, route_blocked
-from lrm_nav.core.q500m import Footprint
+from lrm_nav.core.mppi.route import RouteField, RouteSettings, lookahead_point, plan, route_blocked
+from lrm_nav.core.q500m import Q500M_OUTLINE, Footprint
+from lrm_nav.core.settings import check, nested, setting
 
-IDLE, ACTIVE, REACHED, BLOCKED = "idle", "active", "reached", "blocked"
+
+class State(enum.Enum):
+    """What the controller is doing."""
+
+    IDLE = "idle"  # no goal
+    ACTIVE = "active"  # tracking the route
+    PAUSED = "paused"  # an input is missing or stale: stopped until it is back
+    BLOCKED = "blocked"  # every way is blocked now: stopped, looking again
+    REACHED = "reached"
 
 
-@dataclass
+@dataclass(frozen=True)
 class ControllerSettings:
-    mppi: MPPISettings = field(default_factory=MPPISettings)
-    footprint: Footprint = field(default_factory=Footprint)
-    goal_tolerance: float = 0.3
-    lethal_cost: float = 100.0
-    route_risk_weight: float = 10.0  # each metre of the route costs 1 + this * mu
-    # ... plus up to this much near lethal cells, fading out over route_clearance_distance m: routes keep to
-    # the middle of passages and meet doors square on, so the 1.1 m chair has room to turn into them.
-    route_clearance_weight: float = 3.0
-    route_clearance_distance: float = 0.9
-    route_method: str = "noisy_or"  # how the precomputed layers combine for the route
-    replan_period: float = 1.0
-    # m along the route that MPPI aims at; None: the horizon's reach (v_max * horizon * dt), so that the
-    # terminal term rewards all the progress a rollout can make (a shorter one makes stopping short of a
-    # risky band look as good as crossing it).
-    lookahead: float | None = None
-    unknown_risk: float = 0.0
-    # Beyond the paper: MPPI's terminal terms read the route's cost-to-go to the goal (distance round walls
-    # and through doors) instead of aiming straight at a lookahead point on the route (or at the goal once
-    # it is within reach), which cuts corners into door jambs. False: the lookahead point.
-    terminal_cost_to_go: bool = True
+    """The navigation controller: MPPI and its critics, the chair's footprint, the global route, and the
+    watchdog on its inputs."""
+
+    mppi: MPPISettings = nested(MPPISettings)
+    critics: CriticsSettings = nested(CriticsSettings)
+    footprint: tuple[float, ...] = setting(Q500M_OUTLINE, "the chair's outline [length, width] or [length, "
+                                                          "width, x_offset ahead of base_link]", "m")
+    footprint_padding: float = setting(0.05, "safety margin added all round the outline", "m")
+    goal_tolerance: float = setting(0.3, "the goal is reached within this distance", "m")
+    lethal_cost: float = setting(100.0, "fused cost at and above which a cell is an obstacle", "0..100")
+    route: RouteSettings = nested(RouteSettings, "route_")
+    replan_period: float = setting(1.0, "the route is planned again this often (and when blocked)", "s")
+    # Beyond the paper: the terminal terms read the route's cost-to-go to the goal (distance round walls and
+    # through doors) instead of aiming straight at a lookahead point on the route, which cuts corners into
+    # door jambs.
+    terminal_cost_to_go: bool = setting(True, "MPPI's terminal terms follow the route's cost-to-go; false: a "
+                                              "lookahead point on the route")
+    # A shorter lookahead makes stopping short of a risky band look as good as crossing it.
+    lookahead: float = setting(0.0, "with terminal_cost_to_go false: how far along the route MPPI aims; 0: "
+                                    "the horizon's reach, v_max * horizon * dt", "m")
+    map_timeout: float = setting(0.5, "stop when the newest fused map is older than this", "s")
+    odom_timeout: float = setting(0.5, "stop when the newest pose is older than this", "s")
+
+    def validate(self) -> None:
+        if len(self.footprint) not in (2, 3) or min(self.footprint[:2]) <= 0:
+            raise ValueError(f"footprint must be [length, width] or [length, width, x_offset], got "
+                             f"{list(self.footprint)}")
+        if self.footprint_padding < 0.0 or self.lookahead < 0.0:
+            raise ValueError(f"footprint_padding and lookahead must not be negative, got "
+                             f"{self.footprint_padding}, {self.lookahead}")
+        if not 0.0 < self.lethal_cost <= 100.0:
+            raise ValueError(f"lethal_cost must be in (0, 100], got {self.lethal_cost}")
+        for name in ("goal_tolerance", "replan_period", "map_timeout", "odom_timeout"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+    def footprint_model(self) -> Footprint:
+        """The padded outline MPPI and the route keep clear of lethal cells."""
+        length, width, *offset = self.footprint
+        return Footprint(length, width, offset[0] if offset else 0.0, self.footprint_padding)
 
 
 @dataclass
 class Decision:
     command: tuple  # (v, w)
-    state: str  # idle, active, reached, blocked
+    state: State
     reason: str
     plan: np.ndarray | None = None  # (h, 3) the optimal rollout
     route: np.ndarray | None = None  # (n, 2)
@@ -57,19 +88,22 @@ class Decision:
 
 class NavigationController:
     def __init__(self, settings: ControllerSettings):
+        check(settings)
         self.settings = settings
-        self.optimizer = MPPIOptimizer(settings.mppi)
+        self.footprint = settings.footprint_model()
+        self.optimizer = MPPIOptimizer(settings.mppi, settings.critics)
         self.goal = None
         self.precomputed: dict = {}  # name -> (risk 0..100 NaN unknown, geometry)
         self._route_base = None  # (mu, geometry) of the precomputed layers, fused
         self.costmap: FootprintCostMap | None = None
         self.window = None  # (mu, geometry) of the newest fused map
         self.route = None
+        self.route_field = None  # the route critic's distance to the route, once per route
         self.cost_to_go = None
         self._planned_at = -math.inf
         self._route_checked = False  # whether the route has been checked against the newest window
         self._lethal = settings.lethal_cost / 100.0
-        self._half_width = settings.footprint.width / 2.0 + settings.footprint.padding
+        self._half_width = self.footprint.width / 2.0 + self.footprint.padding
 
     # Inputs -------------------------------------------------------------------------------------------
     def set_goal(self, x: float, y: float, yaw: float = 0.0) -> None:
@@ -98,13 +132,13 @@ class NavigationController:
                                                                                        equal_nan=True):
             return  # the same map again: keep the prepared cost map
         self.window = (mu, geometry)
-        self.costmap = FootprintCostMap(mu, geometry, self.settings.footprint, self._lethal)
+        self.costmap = FootprintCostMap(mu, geometry, self.footprint, self._lethal)
         self._route_checked = False
 
     # Route --------------------------------------------------------------------------------------------
     def _base(self):
         if self._route_base is None and self.precomputed:
-            res = self.window[1].resolution if self.window else 0.3
+            res = self.window[1].resolution
             xs, ys = [], []
             for risk, g in self.precomputed.values():
                 corners = np.array([[0, 0], [g.width, 0], [0, g.height], [g.width, g.height]]) * g.resolution
@@ -116,8 +150,7 @@ class NavigationController:
             geometry = GridGeometry.covering(x0, y0, max(xs), max(ys), res)
             names = sorted(self.precomputed)
             stack = np.stack([resample(*self.precomputed[n], geometry) for n in names])
-            mu = fuse(stack, self.settings.route_method, lethal_layers=[n == "static" for n in names],
-                      unknown_risk=self.settings.unknown_risk)
+            mu = fuse(stack, self.settings.route.rule, lethal_layers=[n == "static" for n in names])
             mu[np.isnan(stack).all(axis=0)] = np.nan  # ground no layer has seen stays unknown
             self._route_base = (mu, geometry)
         return self._route_base
@@ -143,14 +176,12 @@ class NavigationController:
     def _replan(self, position, now: float) -> None:
         mu, geometry = self._route_grid()
         s = self.settings
-        self.route, self.cost_to_go = plan(mu, geometry, position, self.goal[:2], self._half_width,
-                                           s.route_risk_weight, s.unknown_risk, self._lethal,
-                                           s.route_clearance_weight, s.route_clearance_distance,
-                                           self._settle_radius())
+        self.route, self.cost_to_go = plan(mu, geometry, position, self.goal[:2], self._half_width, s.route,
+                                           self._lethal, self._settle_radius())
         self._planned_at = now
         self._route_checked = True  # planned over the newest window
         # The route critic's distance field, once per route on the route's grid.
-        self.optimizer.route_field = None if self.route is None else RouteField(self.route, geometry)
+        self.route_field = None if self.route is None else RouteField(self.route, geometry)
 
     def _blocked_by_window(self) -> bool:
         """Whether the newest window blocks the route (checked once per new window or route)."""
@@ -160,17 +191,29 @@ class NavigationController:
         return route_blocked(self.route, *self.window, self._half_width, self._lethal)
 
     # Control ------------------------------------------------------------------------------------------
+    def watchdog(self, now: float, odom_at: float | None, map_at: float | None) -> Decision | None:
+        """A stop while the pose or the fused map is missing or older than its timeout (node clock, s), else
+        None; with no goal the chair holds still anyway."""
+        s = self.settings
+        if self.goal is None:
+            return Decision((0.0, 0.0), State.IDLE, "no goal")
+        if odom_at is None or now - odom_at > s.odom_timeout:
+            return Decision((0.0, 0.0), State.PAUSED, f"no pose for over odom_timeout {s.odom_timeout} s")
+        if map_at is None or now - map_at > s.map_timeout:
+            return Decision((0.0, 0.0), State.PAUSED, f"no fused map for over map_timeout {s.map_timeout} s")
+        return None
+
     def step(self, pose, velocity, now: float) -> Decision:
         """What to command at ``pose`` (x, y, yaw) moving at ``velocity`` (v, w), time ``now`` (s)."""
         if self.goal is None:
-            return Decision((0.0, 0.0), IDLE, "no goal")
+            return Decision((0.0, 0.0), State.IDLE, "no goal")
         if self.costmap is None:
-            return Decision((0.0, 0.0), ACTIVE, "no fused map yet")
+            return Decision((0.0, 0.0), State.PAUSED, "no fused map yet")
         gx, gy, _ = self.goal
         distance = math.hypot(gx - pose[0], gy - pose[1])
         if distance <= self.settings.goal_tolerance:
             self.clear_goal()
-            return Decision((0.0, 0.0), REACHED, f"goal reached ({distance:.2f} m)")
+            return Decision((0.0, 0.0), State.REACHED, f"goal reached ({distance:.2f} m)")
         due = now - self._planned_at >= self.settings.replan_period
         if self.route is None or due or self._blocked_by_window():
             self._replan(pose[:2], now)
@@ -178,20 +221,20 @@ class NavigationController:
             # Every way to the goal is blocked by known lethal cells (a person in a doorway, a gap narrower
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
-            return Decision((0.0, 0.0), BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
+            return Decision((0.0, 0.0), State.BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
+        cost_to_go = None
         if self.settings.terminal_cost_to_go:
             # The terminal terms follow the route's cost-to-go to the goal itself.
             target = (gx, gy)
-            self.optimizer.cost_to_go = self.cost_to_go
+            cost_to_go = self.cost_to_go
         else:
             s = self.settings.mppi
             lookahead = self.settings.lookahead or s.v_max * s.horizon * s.dt
             point, nearest = lookahead_point(self.route, pose[:2], lookahead)
             remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
             target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
-            self.optimizer.cost_to_go = None
-        result = self.optimizer.optimize(pose, velocity, self.costmap, target)
+        result = self.optimizer.optimize(pose, velocity, self.costmap, target, self.route_field, cost_to_go)
         if result.blocked:
-            return Decision((0.0, 0.0), BLOCKED, "every rollout collides or leaves the map: stopping",
+            return Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: stopping",
                             route=self.route, target=target)
-        return Decision(result.command, ACTIVE, "tracking the route", result.plan, self.route, target)
+        return Decision(result.command, State.ACTIVE, "tracking the route", result.plan, self.route, target)

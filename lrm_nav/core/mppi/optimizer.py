@@ -12,37 +12,39 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lrm_nav.core.mppi.critics import (BLOCKED, OFF_MAP, CriticData, FootprintCostMap, HeadingCritic,
-                                       RiskCritic, RouteCritic, TerminalDistanceCritic)
+from lrm_nav.core.mppi.costmap import IN_CLEARANCE, OFF_MAP, FootprintCostMap
+from lrm_nav.core.mppi.critics import CriticData, CriticsSettings
 from lrm_nav.core.mppi.models import Rollout, perturbed, rate_limit, rollout
+from lrm_nav.core.q500m import Envelope
+from lrm_nav.core.settings import check, setting
+
+# The MPPI's control limits default to the chair's envelope.
+_ENVELOPE = Envelope()
 
 
-@dataclass
+@dataclass(frozen=True)
 class MPPISettings:
     """The paper's field setup by default (INTERFACES.md); limits from the Q500M envelope."""
 
-    samples: int = 1000
-    horizon: int = 40
-    dt: float = 0.1
-    sigma_v: float = 0.2
-    sigma_w: float = 0.1
-    temperature: float = 0.4
-    w_risk: float = 1.0
-    w_terminal: float = 12.0
-    w_heading: float = 0.5
-    w_route: float = 2.0  # beyond the paper: distance from the global route (0 turns it off)
-    v_max: float = 0.8
-    v_min: float = 0.0
-    w_max: float = 0.8
-    accel: float = 0.5
-    yaw_accel: float = 1.0
-    seed: int = 0
-    # Gaussian noise is drawn from a bank of this many pre-generated sequences (K random ones per cycle,
-    # a slice of the bank redrawn each cycle, so the bank turns over every noise_bank / noise_refresh
-    # cycles, 51 s at 10 Hz): fresh normals for K x H x 2 cost more than the whole rest of a cycle on this
-    # CPU, and even 128 fresh sequences a cycle were a tenth of it. 0 draws fresh noise every cycle.
-    noise_bank: int = 16384
-    noise_refresh: int = 32
+    samples: int = setting(1000, "K: rollouts per cycle")
+    horizon: int = setting(40, "H: steps per rollout")
+    dt: float = setting(0.1, "step of a rollout", "s")
+    sigma_v: float = setting(0.2, "speed noise", "m/s")
+    sigma_w: float = setting(0.1, "yaw-rate noise", "rad/s")
+    temperature: float = setting(0.4, "lambda: softmax temperature of the rollout weights")
+    v_max: float = setting(_ENVELOPE.max_speed, "highest speed a rollout may command", "m/s")
+    v_min: float = setting(0.0, "lowest speed (0: no reversing, the cameras face forward)", "m/s")
+    w_max: float = setting(_ENVELOPE.max_yaw_rate, "highest yaw rate a rollout may command", "rad/s")
+    accel: float = setting(_ENVELOPE.max_accel, "speed change per second a rollout may make", "m/s^2")
+    yaw_accel: float = setting(_ENVELOPE.max_yaw_accel, "yaw-rate change per second a rollout may make",
+                               "rad/s^2")
+    seed: int = setting(0, "seed of the noise")
+    # Fresh normals for K x H x 2 cost more than the whole rest of a cycle on this CPU, and even 128 fresh
+    # sequences a cycle were a tenth of it: noise is drawn from a bank, a slice of it redrawn each cycle.
+    noise_bank: int = setting(16384, "pre-drawn noise sequences (K random ones per cycle); 0 draws fresh "
+                                     "noise every cycle")
+    noise_refresh: int = setting(32, "bank sequences redrawn per cycle (the bank turns over every "
+                                     "noise_bank / noise_refresh cycles, 51 s at 10 Hz)")
 
     def validate(self) -> None:
         if self.samples < 2 or self.horizon < 1:
@@ -52,9 +54,12 @@ class MPPISettings:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if not self.v_min <= self.v_max:
             raise ValueError(f"v_min ({self.v_min}) must not exceed v_max ({self.v_max})")
-        for name in ("sigma_v", "sigma_w", "w_risk", "w_terminal", "w_heading", "w_route"):
+        for name in ("sigma_v", "sigma_w"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name} must not be negative, got {getattr(self, name)}")
+        if self.noise_bank < 0 or self.noise_refresh < 1:
+            raise ValueError(f"noise_bank must not be negative and noise_refresh at least 1, got "
+                             f"{self.noise_bank}, {self.noise_refresh}")
 
 
 @dataclass
@@ -68,15 +73,13 @@ class MPPIResult:
 
 
 class MPPIOptimizer:
-    def __init__(self, settings: MPPISettings):
-        settings.validate()
+    def __init__(self, settings: MPPISettings, critics: CriticsSettings):
+        check(settings)
+        check(critics)
         self.settings = settings
         self.rng = np.random.default_rng(settings.seed)
         self.nominal = np.zeros((settings.horizon, 2), dtype=np.float32)
-        self.critics = [RiskCritic(settings.w_risk), TerminalDistanceCritic(settings.w_terminal),
-                        HeadingCritic(settings.w_heading), RouteCritic(settings.w_route)]
-        self.route_field = None  # set by the controller with each new route
-        self.cost_to_go = None  # the route's cost-to-go, set by the controller each cycle
+        self.critics = critics.build()
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
             self._bank = self.rng.standard_normal((2, settings.horizon, settings.noise_bank + settings.samples),
@@ -116,18 +119,25 @@ class MPPIOptimizer:
         return v, w
 
     def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0,
-              start_hits=0):
-        """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``."""
+              start_hits=0, route=None, cost_to_go=None):
+        """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``: roll out,
+        look the footprints up, decide which rollouts collide, then let every critic add its term."""
         r = rollout(state, v, w, self.settings.dt)
-        data = CriticData(r, costmap, target, start_depth=start_depth, start_hits=start_hits,
-                          route=self.route_field, cost_to_go=self.cost_to_go)
+        footprint = costmap.footprint_values(r.x, r.y, r.yaw, r.cos, r.sin)
+        # Already inside a clearance (the map changed under the chair), the outline is tested exactly: no
+        # rollout may put more of the chair in lethal cells than is there now.
+        collision = costmap.collisions(r, start_depth, start_hits, footprint)
+        data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
-        return costs, data.collision, data
+        return costs, collision, data
 
-    def optimize(self, state, current, costmap: FootprintCostMap, target) -> MPPIResult:
-        """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y)."""
+    def optimize(self, state, current, costmap: FootprintCostMap, target, route=None,
+                 cost_to_go=None) -> MPPIResult:
+        """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y).
+        ``route`` (a RouteField) and ``cost_to_go`` (a CostToGo) are what the route planner gave, for the
+        critics that read them."""
         s = self.settings
         v, w = self._sample(current)
         pose = Rollout(*(np.full((1, 1), c, np.float32) for c in (*state, np.cos(state[2]), np.sin(state[2]))))
@@ -135,11 +145,12 @@ class MPPIOptimizer:
         if here >= OFF_MAP:
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
-        start_depth = here - float(BLOCKED) if here >= BLOCKED else -1.0
+        start_depth = here - float(IN_CLEARANCE) if here >= IN_CLEARANCE else -1.0
         start_hits = 0
         if start_depth >= 0.0:
             start_hits = int(costmap.outline_hits(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
-        costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits)
+        costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits, route,
+                                            cost_to_go)
         free = ~collision
         if not free.any():
             self.reset()

@@ -14,7 +14,29 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt
 
 from lrm_nav.core.compiled import jit
-from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.fusion import FusionRule
+from lrm_nav.core.geometry import bilinear_at
+from lrm_nav.core.grid import GridGeometry, sample
+from lrm_nav.core.mppi.costmap import _as_2d
+from lrm_nav.core.settings import nested, setting
+
+
+@dataclass(frozen=True)
+class RouteSettings:
+    """What a metre of route costs: 1, plus risk, plus nearness to walls (Nav2's inflation gradient)."""
+
+    risk_weight: float = setting(10.0, "a metre through fused risk mu costs 1 + this * mu metres")
+    clearance_weight: float = setting(3.0, "... plus up to this much more next to lethal cells: routes keep to "
+                                           "the middle of passages and meet doors square on")
+    clearance_distance: float = setting(0.9, "over which the clearance cost fades out", "m")
+    # How the latched precomputed layers (slope, static) combine for the route; none: obstacles only.
+    rule: FusionRule = nested(FusionRule)
+
+    def validate(self) -> None:
+        if self.risk_weight < 0.0 or self.clearance_weight < 0.0 or not self.clearance_distance > 0.0:
+            raise ValueError("route_risk_weight and route_clearance_weight must not be negative and "
+                             f"route_clearance_distance must be positive, got {self.risk_weight}, "
+                             f"{self.clearance_weight}, {self.clearance_distance}")
 
 
 def lethal_distance(mu: np.ndarray, resolution: float, lethal: float = 1.0) -> np.ndarray:
@@ -57,27 +79,29 @@ class CostToGo:
 
     def heading_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Direction of travel (rad) of the cell under each world point; 0 off the grid."""
-        from lrm_nav.core.grid import sample
-
         return sample(self.heading, self.geometry, x, y, outside=0.0)
 
 
 # A blocked cell's steps cost this many times a free one's: the field stays finite and rises into the
 # inflation round obstacles, so rollouts ending near a wall still compare sensibly.
 BLOCKED_STEP_FACTOR = 5.0
-# Cells along the cheapest way that the direction of travel looks ahead (3 cells: about a metre at 0.3 m).
-HEADING_CELLS = 3
+# How far along the cheapest way (m) the direction of travel looks ahead: 3 cells at 0.3 m.
+HEADING_LOOKAHEAD = 0.9
 
 
-def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, risk_weight: float = 10.0,
-         unknown_risk: float = 0.0, lethal: float = 1.0, clearance_weight: float = 0.0,
-         clearance_distance: float = 1.0, settle_radius: float = 0.0):
+def heading_cells(resolution: float) -> int:
+    """Cells of the cheapest way that the direction of travel looks ahead at ``resolution``."""
+    return max(1, int(round(HEADING_LOOKAHEAD / resolution)))
+
+
+def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, costs: RouteSettings,
+         lethal: float, settle_radius: float = 0.0):
     """(route, cost_to_go): the cheapest 8-connected path of cell centres from ``start`` to ``goal`` (world
     m) as (n, 2), and the cost-to-go field it descends; (None, None) when no free path exists.
 
-    ``mu`` (rows, cols): fused risk 0..1, NaN unknown (costed as ``unknown_risk``). Each metre costs
-    1 + risk_weight * mu, plus up to ``clearance_weight`` more at the edge of the inflation, falling to
-    nothing ``clearance_distance`` m further out (Nav2's inflation gradient): the route keeps to the middle
+    ``mu`` (rows, cols): fused risk 0..1, NaN unknown (costed as ``costs.rule.unknown_risk``); ``lethal``: mu
+    at and above which a cell is an obstacle. Each metre costs 1 + risk_weight * mu, plus up to
+    ``clearance_weight`` more at the edge of the inflation, falling to nothing ``clearance_distance`` m further out (Nav2's inflation gradient): the route keeps to the middle
     of passages and meets a door square on, leaving a 1.1 m chair room to turn. Start and goal are moved
     to the nearest unblocked cell if they sit in the inflation (the chair may start next to a wall).
 
@@ -90,11 +114,11 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     rows, cols = geometry.shape
     distance = lethal_distance(mu, geometry.resolution, lethal)
     blocked = distance <= half_width
-    risk = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=unknown_risk)
+    risk = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=costs.rule.unknown_risk)
     # Each cell's cost per metre beyond the first: risk, and nearness to lethal cells.
-    extra = risk_weight * risk
-    if clearance_weight > 0.0:
-        extra += clearance_weight * np.clip(1.0 - (distance - half_width) / clearance_distance, 0.0, 1.0)
+    extra = costs.risk_weight * risk
+    if costs.clearance_weight > 0.0:
+        extra += costs.clearance_weight * np.clip(1.0 - (distance - half_width) / costs.clearance_distance, 0.0, 1.0)
     if not extra.min() >= 0.0:  # the search needs no step to cost less than its length
         raise ValueError("route costs must not be negative (risk_weight, unknown_risk, clearance_weight)")
     free = ~blocked
@@ -123,7 +147,7 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     finite = np.isfinite(dist)
     value = np.where(finite, dist, (dist[finite].max() if finite.any() else 0.0) + 100.0).astype(np.float32)
     heading = np.empty(rows * cols, dtype=np.float32)
-    _headings(towards, cols, HEADING_CELLS, heading)
+    _headings(towards, cols, heading_cells(geometry.resolution), heading)
     return route, CostToGo(geometry, value.reshape(rows, cols), heading.reshape(rows, cols))
 
 
@@ -138,11 +162,10 @@ def _reached_freely(towards, free, start, goal) -> bool:
     return True
 
 
-def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
-               risk_weight: float = 10.0, unknown_risk: float = 0.0, lethal: float = 1.0, **kwargs):
+def plan_route(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float, costs: RouteSettings,
+               lethal: float) -> np.ndarray | None:
     """The route of ``plan`` alone: (n, 2) or None. The search stops once the start is settled."""
-    kwargs.setdefault("settle_radius", geometry.resolution)
-    return plan(mu, geometry, start, goal, half_width, risk_weight, unknown_risk, lethal, **kwargs)[0]
+    return plan(mu, geometry, start, goal, half_width, costs, lethal, settle_radius=geometry.resolution)[0]
 
 
 TIE = 1e-9  # m: costs closer than this are the same (sums of the same steps in another order)
@@ -302,14 +325,8 @@ def _bilinear(table, highest, x0, y0, inv, x, y, out):
         if not (u >= -0.5 and v >= -0.5 and u <= cols - 0.5 and v <= rows - 0.5):  # off the grid, or NaN
             out[i] = highest
             continue
-        u = min(max(u, 0.0), cols - 1.0)
-        v = min(max(v, 0.0), rows - 1.0)
-        c, r = int(u), int(v)
-        c1, r1 = min(c + 1, cols - 1), min(r + 1, rows - 1)
-        fu, fv = u - c, v - r
-        top = table[r, c] * (1 - fu) + table[r, c1] * fu
-        bottom = table[r1, c] * (1 - fu) + table[r1, c1] * fu
-        out[i] = top * (1 - fv) + bottom * fv
+        # Within half a cell of the edge: the edge cell's value.
+        out[i] = bilinear_at(table, min(max(u, 0.0), cols - 1.0), min(max(v, 0.0), rows - 1.0))
 
 
 def _nearest_free(geometry: GridGeometry, free: np.ndarray, point):
@@ -342,3 +359,53 @@ def lookahead_point(route: np.ndarray, position, distance: float) -> tuple[np.nd
     ahead = int(np.searchsorted(travelled, distance))
     index = min(nearest + ahead + 1, len(route) - 1) if len(steps) else nearest
     return route[index], nearest
+
+
+class RouteField:
+    """Distance (m) from each cell of a grid to the global route, for the route critic. Built once per
+    route on the route's own grid (not per cycle on the moving window); 0 off that grid."""
+
+    def __init__(self, route: np.ndarray, geometry: GridGeometry):
+        if geometry.origin_yaw != 0.0:
+            raise ValueError("the route grid must be axis-aligned")
+        self.geometry = geometry
+        route = np.asarray(route, dtype=np.float64).reshape(-1, 2)
+        # Densify the polyline to half a cell, so every cell it crosses is marked.
+        seg = np.diff(route, axis=0)
+        n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / (geometry.resolution / 2))).astype(int)
+        which = np.repeat(np.arange(len(seg)), n)
+        frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + 1) / np.repeat(n, n)
+        pts = np.vstack([route[:1], route[which] + frac[:, None] * seg[which]])
+        col, row = geometry.world_to_cell(pts[:, 0], pts[:, 1])
+        inside = geometry.contains_cell(col, row)
+        on_route = np.zeros(geometry.shape, dtype=bool)
+        on_route[row[inside], col[inside]] = True
+        if on_route.any():
+            dist = distance_transform_edt(~on_route) * geometry.resolution
+        else:  # the route lies outside the grid: no guidance on it
+            dist = np.zeros(geometry.shape)
+        self.table = dist.astype(np.float32)
+
+    def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distances at world points (2-D arrays); 0 off the grid."""
+        x, y = _as_2d(x), _as_2d(y)
+        g = self.geometry
+        out = np.empty(x.shape, dtype=np.float32)
+        _cell_values(self.table, np.float32(g.origin_x), np.float32(g.origin_y), np.float32(1.0 / g.resolution),
+                     x, y, np.float32(0.0), out)
+        return out
+
+
+@jit
+def _cell_values(table, x0, y0, inv, x, y, outside, out):
+    height, width = table.shape
+    rows, cols = x.shape
+    for i in range(rows):
+        for j in range(cols):
+            u = (x[i, j] - x0) * inv
+            v = (y[i, j] - y0) * inv
+            # The comparisons are false for NaN too: off the grid.
+            if u >= 0.0 and v >= 0.0 and u < width and v < height:
+                out[i, j] = table[int(v), int(u)]
+            else:
+                out[i, j] = outside

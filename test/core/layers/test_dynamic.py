@@ -4,7 +4,10 @@ import numpy as np
 
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.layers.dynamic import DynamicMapper, dilate
+from lrm_nav.core.grid import WindowSettings
+from lrm_nav.core.layers.dynamic import DynamicMapper, DynamicSettings, dilate
+
+WINDOW = WindowSettings(resolution=0.30, window_size=10.0)
 
 # 20 x 10 pixels, f = 10: a forward camera 0.6 m up. A pixel (u, v) at depth d sees
 # x = d, y = -(u - 9.5) * d / 10, height = 0.6 - (v - 4.5) * d / 10.
@@ -28,7 +31,7 @@ def detected(risk):
 
 
 def test_person_cells_by_hand():
-    m = DynamicMapper(10.0, 0.30)
+    m = DynamicMapper(WINDOW, DynamicSettings())
     assert m.add_frame(CAMERA, person_depth(), K, CHAIR, now=0.0) == 4
     risk, g = m.window(0.0, 0.0, now=0.0)
     assert g.origin_x == np.float64(-5.1) or abs(g.origin_x + 5.1) < 1e-9
@@ -38,12 +41,12 @@ def test_person_cells_by_hand():
 def test_too_few_returns_are_noise():
     depth = np.full((10, 20), np.nan, np.float32)
     depth[3:5, 9] = 3.1  # two returns in one cell
-    m = DynamicMapper(10.0, 0.30, min_points=3)
+    m = DynamicMapper(WINDOW, DynamicSettings(min_points=3))
     assert m.add_frame(CAMERA, depth, K, CHAIR, 0.0) == 0
 
 
 def test_returns_near_static_obstacles_are_not_moving():
-    m = DynamicMapper(10.0, 0.30, static_margin=0.30)
+    m = DynamicMapper(WINDOW, DynamicSettings(static_margin=0.30))
     static_g = GridGeometry(0.3, 34, 34, -5.1, -5.1)
     static = np.zeros(static_g.shape, np.float32)
     static[16, 27] = 100.0  # a tent pole where the person stands
@@ -54,7 +57,7 @@ def test_returns_near_static_obstacles_are_not_moving():
 
 
 def test_seeing_through_clears_and_decay_forgets():
-    m = DynamicMapper(10.0, 0.30, decay=1.0)
+    m = DynamicMapper(WINDOW, DynamicSettings(decay=1.0))
     m.add_frame(CAMERA, person_depth(), K, CHAIR, 0.0)
     risk, _ = m.window(0, 0, 0.9)
     assert detected(risk) == PERSON_CELLS  # not seen since, but within decay
@@ -62,7 +65,7 @@ def test_seeing_through_clears_and_decay_forgets():
     assert not detected(risk) and np.isnan(risk).all()  # forgotten: unknown, not a wall
 
     # The person walks away: the next frame sees a wall 4.5 m ahead (column 32) through where they stood.
-    m = DynamicMapper(10.0, 0.30, decay=1.0)
+    m = DynamicMapper(WINDOW, DynamicSettings(decay=1.0))
     m.add_frame(CAMERA, person_depth(), K, CHAIR, 0.0)
     wall = np.full((10, 20), 4.5, np.float32)
     m.add_frame(CAMERA, wall, K, CHAIR, 0.2)
@@ -94,8 +97,8 @@ def test_rising_ground_ahead_is_not_a_moving_hazard():
     # ground is z = slope * (x - 2) for x > 2. Depth t where they meet (rays that meet it at all).
     t = (0.6 + 2 * slope) / (slope + ry)
     depth = np.where((t > 2.0) & (t < 8.0), t, np.nan).astype(np.float32)
-    m = DynamicMapper(10.0, 0.30, min_points=1)
+    m = DynamicMapper(WINDOW, DynamicSettings(min_points=1))
     assert m.add_frame(CAMERA, depth, Intrinsics(40.0, 40.0, 19.5, 14.5, 40, 30), CHAIR, 0.0) == 0
     # The same returns from a wall (a vertical surface) are hazards.
     wall = np.full((30, 40), 3.0, np.float32)
-    assert DynamicMapper(10.0, 0.30).add_frame(CAMERA, wall, k, CHAIR, 0.0) > 0
+    assert DynamicMapper(WINDOW, DynamicSettings()).add_frame(CAMERA, wall, k, CHAIR, 0.0) > 0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from lrm_nav.core.layers.slope import bilinear, horn_slope_deg, slope_tiers
+from lrm_nav.core.layers.slope import SlopeTiers, horn_slope_deg, slope_tiers
 
 
 def test_plane_slope_by_hand():
@@ -37,24 +37,14 @@ def test_tiers_at_the_boundaries():
     risk = slope_tiers(slope)
     assert risk[:-1].tolist() == [0, 0, 50, 50, 80, 80, 100, 100]
     assert np.isnan(risk[-1])
-    custom = slope_tiers(np.array([1.0, 3.0, 9.0]), bounds=[2.0, 6.0], risks=[10, 20, 30])
+    custom = slope_tiers(np.array([1.0, 3.0, 9.0]), SlopeTiers((2.0, 6.0), (10, 20, 30)))
     assert custom.tolist() == [10, 20, 30]
 
 
 def test_bad_tiers_are_rejected():
     with pytest.raises(ValueError, match="increasing"):
-        slope_tiers(np.zeros(1), bounds=[8.0, 5.0, 20.0])
+        slope_tiers(np.zeros(1), SlopeTiers(tier_bounds=(8.0, 5.0, 20.0)))
     with pytest.raises(ValueError, match="needs 4 values"):
-        slope_tiers(np.zeros(1), risks=[0, 50, 100])
+        slope_tiers(np.zeros(1), SlopeTiers(tier_risks=(0, 50, 100)))
     with pytest.raises(ValueError, match="0..100"):
-        slope_tiers(np.zeros(1), risks=[0, 50, 80, 120])
-
-
-def test_bilinear_interpolation():
-    values = np.array([[0.0, 10.0], [20.0, np.nan]])
-    assert np.isnan(bilinear(np.array([[0.0, 10.0]]), np.array([0.5]), np.array([0.0]))[0])  # one row: no cell
-    full = np.array([[0.0, 10.0], [20.0, 30.0]])
-    out = bilinear(full, np.array([0.5, 1.0, 0.0, -0.1]), np.array([0.5, 1.0, 0.25, 0.0]))
-    assert out[:3].tolist() == pytest.approx([15.0, 30.0, 5.0])
-    assert np.isnan(out[3])
-    assert np.isnan(bilinear(values, np.array([0.5]), np.array([0.5]))[0])
+        slope_tiers(np.zeros(1), SlopeTiers(tier_risks=(0, 50, 80, 120)))

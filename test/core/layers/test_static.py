@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.layers.static import apply_keepouts, polygon_mask, static_grid
+from lrm_nav.core.layers.static import StaticSettings, apply_keepouts, polygon_mask, static_grid
 
 G = GridGeometry(1.0, 4, 3, 0.0, 0.0)
 
@@ -19,13 +19,13 @@ def test_band_free_and_unknown_by_hand():
         [3.5, 1.5, 1.80],   # exactly z_max: in the band
         [9.0, 9.0, 1.0],    # off the grid
     ])
-    risk = static_grid(points, G, 0.05, 1.80)
+    risk = static_grid(points, G, StaticSettings(z_min=0.05, z_max=1.80))
     assert risk[0, 0] == 0.0 and risk[0, 1] == 100.0
     assert np.isnan(risk[0, 2])
     assert risk[2, 3] == 100.0 and risk[1, 3] == 100.0
     assert np.isnan(risk[1, 0])
     with pytest.raises(ValueError, match="must exceed"):
-        static_grid(points, G, 1.0, 0.5)
+        StaticSettings(z_min=1.0, z_max=0.5).validate()
 
 
 def test_keepout_polygon_interior_and_edges():

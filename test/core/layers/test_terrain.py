@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
-from lrm_nav.core.layers.terrain import CostTable, CostTableError, TerrainMapper
+from lrm_nav.core.grid import WindowSettings
+from lrm_nav.core.layers.terrain import CostTable, CostTableError, TerrainMapper, TerrainSettings
 
 GRASS, ROAD, ROCK, SKY, WALL = 9, 6, 34, 2, 0
 NAMES = {GRASS: "grass", ROAD: "road", ROCK: "rock", SKY: "sky", WALL: "wall"}
@@ -28,7 +29,7 @@ DOWN = DepthCamera(Pose3.from_xyz_rpy([0.0, 0.0, 2.0], [0.0, math.pi / 2, 0.0]))
 
 
 def mapper(memory=5.0):
-    return TerrainMapper(table(), 10.0, 0.30, memory, 0.3, 8.0)
+    return TerrainMapper(table(), WindowSettings(resolution=0.30, window_size=10.0), TerrainSettings(memory=memory))
 
 
 def cell(geometry, x, y):

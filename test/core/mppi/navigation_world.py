@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.mppi.controller import REACHED, ControllerSettings, NavigationController
+from lrm_nav.core.mppi.controller import ControllerSettings, NavigationController, State
 from lrm_nav.core.q500m import Footprint
 
 WORLD = GridGeometry(0.3, 100, 70, -9.0, -10.5)  # x in [-9, 21], y in [-10.5, 10.5]
@@ -22,7 +22,7 @@ def fill(mu, xmin, xmax, ymin, ymax, value):
     return mu
 
 
-def outline_hits_lethal(mu, pose, footprint=Footprint()):
+def outline_hits_lethal(mu, pose, footprint=Footprint.q500m()):
     """True when any part of the (unpadded) outline at ``pose`` lies in a lethal cell: 2 cm sampling."""
     hl, hw = footprint.length / 2, footprint.width / 2
     u, v = np.meshgrid(np.arange(-hl, hl + 1e-9, 0.02), np.arange(-hw, hw + 1e-9, 0.02))
@@ -52,7 +52,7 @@ def drive(mu, goal, settings=None, start=(0.0, 0.0, 0.0), steps=400, precomputed
         ctrl.set_fused(mu[row0 : row0 + window.height, col0 : col0 + window.width], window)
         decision = ctrl.step(tuple(pose), velocity, now=i * dt)
         decisions.append(decision)
-        if decision.state == REACHED:
+        if decision.state is State.REACHED:
             break
         v, w = decision.command
         pose[0] += v * math.cos(pose[2]) * dt

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.mppi.critics import BLOCKED, OFF_MAP, FootprintCostMap, RouteField, footprint_outline
+from lrm_nav.core.mppi.costmap import IN_CLEARANCE, OFF_MAP, FootprintCostMap, footprint_outline
+from lrm_nav.core.mppi.route import RouteField
 from lrm_nav.core.mppi.models import Rollout, perturbed, rate_limit, rollout
 from lrm_nav.core.q500m import Footprint
 
@@ -62,7 +63,7 @@ def _post_map():
     mu = np.full(geometry.shape, 0.2, np.float32)
     lethal = (np.abs(x - 0.15) < 0.2) & (np.abs(y - 0.15) < 0.2)  # one lethal cell: [0, 0.3] x [0, 0.3]
     mu[lethal] = 1.0
-    return FootprintCostMap(mu, geometry, Footprint()), geometry
+    return FootprintCostMap(mu, geometry, Footprint(1.10, 0.62, 0.0, 0.05)), geometry
 
 
 def _distance_to_square(px, py, lo=0.0, hi=0.3):
@@ -83,9 +84,9 @@ def test_footprint_lookup_never_misses_a_lethal_cell_and_is_not_much_more_cautio
                      axis=0)
     touching = nearest < costmap.radius
     assert touching.any() and (~touching).any()
-    assert (values[touching] >= BLOCKED).all()  # never a miss: safety
+    assert (values[touching] >= IN_CLEARANCE).all()  # never a miss: safety
     far = nearest > costmap.radius + 2 * costmap.fine_resolution  # beyond the fine cell's rounding
-    assert (values[far] < BLOCKED).all()
+    assert (values[far] < IN_CLEARANCE).all()
     assert np.allclose(values[far & (nearest > 1.0)], 0.2)  # the risk around it, read over the footprint
 
 
@@ -99,7 +100,7 @@ def test_off_the_map_or_nan_pose_is_off_the_known_map():
 
 def test_outline_hits_count_the_outline_points_in_lethal_squares():
     costmap, _ = _post_map()
-    points = footprint_outline(Footprint())
+    points = footprint_outline(Footprint(1.10, 0.62, 0.0, 0.05))
     n = 500
     x = RNG.uniform(-1.0, 1.3, size=(n, 1))
     y = RNG.uniform(-1.0, 1.3, size=(n, 1))
@@ -114,7 +115,7 @@ def test_outline_hits_count_the_outline_points_in_lethal_squares():
     assert (hits == expected).mean() > 0.95
     # Skipping the poses whose circles are clear changes no count: the circles cover the outline.
     values = costmap.footprint_values(x, y, yaw)
-    assert (values < BLOCKED).any()
+    assert (values < IN_CLEARANCE).any()
     np.testing.assert_array_equal(costmap.outline_hits(x, y, yaw, values=values), hits)
 
 

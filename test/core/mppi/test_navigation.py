@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from navigation_world import drive, fill, outline_hits_lethal, world_grid
 
-from lrm_nav.core.mppi.controller import BLOCKED, REACHED
+from lrm_nav.core.mppi.controller import State
 
 
 def reached(decisions):
-    return decisions[-1].state == REACHED
+    return decisions[-1].state is State.REACHED
 
 
 def assert_never_lethal(mu, poses):
@@ -58,7 +58,7 @@ def test_a_gap_narrower_than_the_chair_stops_it_instead_of_squeezing_through():
     assert_never_lethal(mu, poses)
     assert poses[:, 0].max() < 3.0
     assert np.hypot(*(poses[-1][:2] - poses[-20][:2])) < 0.05  # it has stopped
-    assert any(d.state == BLOCKED or d.command == (0.0, 0.0) for d in decisions[-10:])
+    assert any(d.state is State.BLOCKED or d.command == (0.0, 0.0) for d in decisions[-10:])
 
 
 def test_the_shipped_configs_hold_the_paper_values():
@@ -69,7 +69,7 @@ def test_the_shipped_configs_hold_the_paper_values():
     paper = yaml.safe_load(config_path("mppi_paper.yaml").read_text())["mppi_controller"]["ros__parameters"]
     ours = yaml.safe_load(config_path("mppi_controller.yaml").read_text())["mppi_controller"]["ros__parameters"]
     assert paper == {"samples": 1000, "horizon": 40, "dt": 0.1, "sigma_v": 0.2, "sigma_w": 0.1, "temperature": 0.4,
-                     "w_risk": 1.0, "w_terminal": 12.0, "w_heading": 0.5}
+                     "risk.weight": 1.0, "terminal.weight": 12.0, "heading.weight": 0.5}
     assert {k: ours[k] for k in paper} == paper
 
 

@@ -8,9 +8,11 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from lrm_nav.core.grid import GridGeometry
-from lrm_nav.core.mppi.route import blocked_cells, lethal_distance, plan, plan_route
+from lrm_nav.core.mppi.route import RouteSettings, blocked_cells, lethal_distance, plan, plan_route
 
 RISK_WEIGHT = 10.0
+# The paper's risk as cost, without the clearance gradient (tested on its own below).
+COSTS = RouteSettings(risk_weight=RISK_WEIGHT, clearance_weight=0.0)
 
 
 def _step_cost(mu, a, b, resolution):
@@ -46,7 +48,7 @@ def test_route_is_the_cheapest_path_on_the_grid(seed):
     mu[12:17, 34:39] = 0.0
     half_width = 0.3
     route = plan_route(mu, geometry, geometry.cell_to_world(start[1], start[0]),
-                       geometry.cell_to_world(goal[1], goal[0]), half_width, RISK_WEIGHT)
+                       geometry.cell_to_world(goal[1], goal[0]), half_width, COSTS, lethal=1.0)
     assert route is not None
     col, row = geometry.world_to_cell(route[:, 0], route[:, 1])
     cells = list(zip(row, col))
@@ -63,7 +65,7 @@ def test_no_route_when_the_goal_is_walled_off():
     geometry = GridGeometry(0.3, 30, 30, 0.0, 0.0)
     mu = np.zeros(geometry.shape, np.float32)
     mu[:, 15] = 1.0
-    assert plan_route(mu, geometry, (1.0, 4.5), (8.0, 4.5), 0.3) is None
+    assert plan_route(mu, geometry, (1.0, 4.5), (8.0, 4.5), 0.3, COSTS, lethal=1.0) is None
 
 
 def test_clearance_cost_keeps_the_route_off_the_walls_where_there_is_room():
@@ -78,8 +80,9 @@ def test_clearance_cost_keeps_the_route_off_the_walls_where_there_is_room():
         col, row = geometry.world_to_cell(route[:, 0], route[:, 1])
         return distance[row, col].min()
 
-    hugging = plan_route(mu, geometry, start, goal, 0.36)
-    keeping = plan_route(mu, geometry, start, goal, 0.36, clearance_weight=3.0, clearance_distance=0.9)
+    hugging = plan_route(mu, geometry, start, goal, 0.36, COSTS, lethal=1.0)
+    keeping = plan_route(mu, geometry, start, goal, 0.36,
+                         RouteSettings(risk_weight=RISK_WEIGHT, clearance_weight=3.0, clearance_distance=0.9), 1.0)
     assert closest(hugging) < 0.36 + 0.3  # the shortest way brushes the corners
     assert closest(keeping) >= 0.36 + 0.6  # a wider berth, with room all round
     assert len(keeping) < 1.5 * len(hugging)  # for a modest detour
@@ -95,7 +98,7 @@ def test_a_search_stopped_round_the_chair_keeps_the_route_and_the_cost_to_go_wit
     start, goal = (13.0, 9.0), (33.0, 9.0)  # the far end of the grid lies beyond the chair
     mu[25:36, 38:48] = 0.0
     mu[25:36, 105:115] = 0.0
-    args = (mu, geometry, start, goal, 0.3, RISK_WEIGHT, 0.0, 1.0, 3.0, 0.9)
+    args = (mu, geometry, start, goal, 0.3, RouteSettings(RISK_WEIGHT, 3.0, 0.9), 1.0)
     full_route, full = plan(*args)
     route, near = plan(*args, settle_radius=4.0)
     np.testing.assert_array_equal(route, full_route)

@@ -7,19 +7,23 @@ from pathlib import Path
 
 import numpy as np
 
-from lrm_nav.sim.montecarlo import METHODS, PROFILES, Trial, make_trials, run_trial
-from lrm_nav.sim.study import FIELDS, main, paired, read_runs, summarise
+from lrm_nav.study.cli import FIELDS, main, paired, read_runs, summarise
+from lrm_nav.study.runner import METHODS, run_trial
+from lrm_nav.study.trials import PROFILES, Trial, make_trials
+from lrm_nav.world_files import load_layout
+
+LAYOUT = load_layout()
 
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_trials_are_paired_and_reproducible():
-    a, b = make_trials(4, [1.0, 2.0], seed=3), make_trials(4, [1.0, 2.0], seed=3)
+    a, b = make_trials(4, [1.0, 2.0], 3, LAYOUT), make_trials(4, [1.0, 2.0], 3, LAYOUT)
     assert a == b and len(a) == 8
     assert [t.profile for t in a[:3]] == list(PROFILES)
     assert len({t.world_seed for t in a}) == 8  # every trial its own world
-    assert make_trials(4, [1.0], seed=4)[0].world_seed != a[0].world_seed
+    assert make_trials(4, [1.0], 4, LAYOUT)[0].world_seed != a[0].world_seed
 
 
 def test_a_short_run_gives_a_complete_record():
@@ -69,7 +73,7 @@ def test_resume_skips_what_is_done(tmp_path):
     with (out / "runs.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=FIELDS)
         writer.writeheader()
-        # The runs that make_trials(6, [1.0, 2.0], seed=0) would give: indices 0..5 per density.
+        # The runs that make_trials(6, [1.0, 2.0], 0, ...) would give: indices 0..5 per density.
         writer.writerows(rows)
     assert main(["--runs", "6", "--densities", "1.0", "2.0", "--methods", "noisy_or", "none", "--resume",
                  "--out", str(out), "--workers", "1"]) == 0
@@ -108,7 +112,7 @@ def test_quick_study_end_to_end(tmp_path):
     # One world per density drawn with all four paths, each path from the run's start.
     saved = sorted(p.name for p in (out / "paths").glob("*.npy"))
     assert saved == sorted(f"rho{rho}_run{i}_{m}.npy" for rho, i in (("1", 0), ("1.5", 1), ("2", 2)) for m in METHODS)
-    trials = {(t.rho, t.index): t for t in make_trials(5, [1.0, 1.5, 2.0])}
+    trials = {(t.rho, t.index): t for t in make_trials(5, [1.0, 1.5, 2.0], 0, LAYOUT)}
     for name in saved:
         rho, run = name.split("_")[:2]
         path = np.load(out / "paths" / name)

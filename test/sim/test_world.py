@@ -7,7 +7,16 @@ import pytest
 
 from lrm_nav.core.camera import Intrinsics, Pose3
 from lrm_nav.sim.cameras import camera_pose, render
-from lrm_nav.sim.hospital import ADE, Person, Tent, World, generate_world, load_layout, patch_counts
+from lrm_nav.sim.crowd import Person
+from lrm_nav.sim.layout import ADE, Tent, patch_counts
+from lrm_nav.sim.world import World, generate_world as generate_on
+from lrm_nav.world_files import load_layout, write_world
+
+LAYOUT = load_layout()
+
+
+def generate_world(seed, rho):
+    return generate_on(seed, rho, LAYOUT)
 
 
 def test_same_seed_same_world_and_different_seed_different_world():
@@ -50,7 +59,7 @@ def test_rendered_depth_of_a_wall_and_a_person_matches_the_geometry():
     tent = Tent("t", (10.0, 0.0), (10.0, 6.0), "north", 1.6)
     world = flat_world([tent])
     cam = camera_pose(Pose3.planar(0.0, 0.0, 0.0), Pose3.from_xyz_rpy([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]))
-    depth, labels, rgb = render(world, cam, K, t=0.0)
+    depth, labels, rgb = render(world, cam, K, 0.0, 10.0)
     assert labels[14, 19] == ADE["tent"] and depth[14, 19] == pytest.approx(5.0, abs=1e-3)
     # Rays below the horizon that reach the ground first: at row v, depth = 1 / ((v - cy) / fy).
     assert labels[29, 19] == ADE["road"] and depth[29, 19] == pytest.approx(1.0 / (14.5 / 50.0), abs=0.05)
@@ -59,7 +68,7 @@ def test_rendered_depth_of_a_wall_and_a_person_matches_the_geometry():
     # depth 3 cos(30) - r, give or take the cylinder's curvature.
     bearing = math.radians(15)
     person = Person(np.array([[3 * math.cos(bearing), 3 * math.sin(bearing)]] * 2), 0.0, 0.0)
-    depth, labels, _ = render(flat_world(people=[person]), cam, K, t=0.0)
+    depth, labels, _ = render(flat_world(people=[person]), cam, K, 0.0, 10.0)
     u = int(round(19.5 - 50.0 * math.tan(bearing)))
     assert labels[14, u] == ADE["person"]
     assert depth[14, u] == pytest.approx(3 * math.cos(bearing) - 0.25 * math.cos(bearing), abs=0.05)
@@ -68,15 +77,15 @@ def test_rendered_depth_of_a_wall_and_a_person_matches_the_geometry():
 
 
 def test_world_files_are_what_the_layer_nodes_read(tmp_path):
+    from lrm_nav.core.layers.slope import SlopeTiers
     from lrm_nav.io.dem import read_dem, slope_risk_grid
     from lrm_nav.io.ply import read_ply_points
     from lrm_nav.sim.scenario import load_scenario
 
     world = generate_world(5, 1.0)
-    files = world.write(tmp_path)
-    dem = read_dem(files["dem"])
-    risk, geometry, covered = slope_risk_grid(dem, files["dem_origin"], 0.0, [-20, -15, 20, 15], 0.5,
-                                              [5.0, 8.0, 20.0], [0, 50, 80, 100])
+    files = write_world(world, tmp_path)
+    dem = read_dem(files.dem)
+    risk, geometry, covered = slope_risk_grid(dem, files.dem_origin, 0.0, [-20, -15, 20, 15], 0.5, SlopeTiers())
     assert covered == 1.0
     # The steepest hill shows up as a high tier where the ground truth says it is steep.
     steep = max(world.hills, key=lambda h: abs(h.height) / h.radius)
@@ -84,7 +93,7 @@ def test_world_files_are_what_the_layer_nodes_read(tmp_path):
     if -20 < steep.center[0] + steep.radius / 2 < 20 and -15 < steep.center[1] < 15:
         true_deg = math.degrees(math.atan(abs(steep.height) * math.pi / (2 * steep.radius)))
         assert risk[row, col] == (0 if true_deg < 5 else 50 if true_deg < 8 else 80 if true_deg < 20 else 100)
-    points = read_ply_points(files["ply"])
+    points = read_ply_points(files.ply)
     assert len(points) > 1000 and points[:, 2].max() < 2.6
-    scenario = load_scenario(files["scenario"])
+    scenario = load_scenario(files.scenario)
     assert len(scenario.obstacles) == 20 and len(scenario.hills) == 6

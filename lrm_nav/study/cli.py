@@ -1,6 +1,6 @@
 """``scripts/montecarlo``: the paired Monte-Carlo study of the fusion methods (the paper's Table I).
 
-Every (trial, method) pair is one run of ``lrm_nav.sim.montecarlo.run_trial`` in a worker process;
+Every (trial, method) pair is one run of ``lrm_nav.study.runner.run_trial`` in a worker process;
 ``runs.csv`` gets a row as each run finishes (``--resume`` skips what is there), then ``table.md`` /
 ``table.csv`` in the layout of Table I, paired comparisons of Noisy-OR against each method with
 bootstrap confidence intervals, and PNG plots.
@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lrm_nav.sim.montecarlo import METHODS, RunSettings, make_trials, run_trial
+from lrm_nav.study.runner import METHODS, StudySettings, load_study, run_trial
+from lrm_nav.study.trials import make_trials
+from lrm_nav.world_files import load_layout
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
           "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",
@@ -50,8 +52,8 @@ def _path_file(out: Path, rho: float, index: int, method: str) -> Path:
 
 
 def _job(args):
-    trial, method, max_time, path_file = args
-    record = run_trial(trial, method, RunSettings(), keep_path=path_file is not None, max_time=max_time)
+    trial, method, study, max_time, path_file = args
+    record = run_trial(trial, method, study, keep_path=path_file is not None, max_time=max_time)
     if path_file is not None:  # saved beside runs.csv, so a resumed study can still draw it
         np.save(path_file, record.pop("path"))
     return record
@@ -111,10 +113,10 @@ def summarise(rows: list[dict], densities, methods) -> tuple[list[list[str]], di
     return table, numbers
 
 
-def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples=2000, seed=0) -> list[list[str]]:
+def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples=2000, bootstrap_seed=0) -> list[list[str]]:
     """Per density and method: mean per-run difference (reference - method) of SPL, clearance, collisions
     and peak risk over the same trials, with a 95% bootstrap confidence interval."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(bootstrap_seed)
     out = []
     by_key = {(r["method"], r["rho"], r["index"]): r for r in rows}
     for rho in densities:
@@ -191,7 +193,7 @@ def write_plots(out: Path, rows, densities, methods) -> None:
     plt.close(fig)
 
 
-def write_path_plots(out: Path, trials, methods) -> Path | None:
+def write_path_plots(out: Path, trials, methods, study: StudySettings) -> Path | None:
     """``paths.png``: each drawn world's ground-truth risk, tents and keep-outs, with every method's path
     from start to goal. Worlds whose paths are not all saved are left out; None when none are."""
     import matplotlib
@@ -200,7 +202,7 @@ def write_path_plots(out: Path, trials, methods) -> Path | None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    from lrm_nav.sim.montecarlo import trial_setting
+    from lrm_nav.study.runner import trial_setting
 
     order = _table_order(methods)
     drawn = [t for t in drawn_trials(trials) if all(_path_file(out, t.rho, t.index, m).exists() for m in order)]
@@ -210,7 +212,8 @@ def write_path_plots(out: Path, trials, methods) -> Path | None:
                              layout="constrained")
     colours = {"none": "tab:red", "noisy_or": "tab:blue", "max": "tab:green", "log_odds": "tab:orange"}
     for ax, trial in zip(axes[0], drawn):
-        world, site, _, _, truth, _ = trial_setting(trial)
+        setting = trial_setting(trial, study)
+        world, site, truth = setting.world, setting.slope[1], setting.truth
         x0, y0 = site.origin_x, site.origin_y
         extent = (x0, x0 + site.width * site.resolution, y0, y0 + site.height * site.resolution)
         image = ax.imshow(truth / 100.0, origin="lower", extent=extent, cmap="Greys", vmin=0.0, vmax=1.0)
@@ -243,17 +246,22 @@ def progress(done: int, total: int, start: float) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=50, help="runs per density (default 50)")
-    parser.add_argument("--densities", type=float, nargs="+", default=[1.0, 1.5, 2.0])
-    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
+    parser.add_argument("--config", help="the study's settings (default: the package's config/montecarlo.yaml)")
+    parser.add_argument("--runs", type=int, help="runs per density (default: the config's, 50)")
+    parser.add_argument("--densities", type=float, nargs="+", help="default: the config's, 1.0 1.5 2.0")
+    parser.add_argument("--methods", nargs="+", choices=list(METHODS), help="default: the config's, all four")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, help="seed of the trials (default: the config's, 0)")
     parser.add_argument("--out", default="out/montecarlo")
     parser.add_argument("--resume", action="store_true", help="keep runs.csv and skip the runs it has")
     parser.add_argument("--quick", action="store_true", help="5 runs per density")
     parser.add_argument("--max-time", type=float, default=0.0, help="cap each run's simulated time (s)")
     args = parser.parse_args(argv)
-    runs = 5 if args.quick else args.runs
+    study = load_study(args.config)
+    runs = 5 if args.quick else (args.runs or study.runs)
+    args.densities = args.densities or list(study.densities)
+    args.methods = args.methods or list(study.methods)
+    args.seed = study.seed if args.seed is None else args.seed
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "runs.csv"
@@ -262,10 +270,10 @@ def main(argv=None) -> int:
         for old in (out / "paths").glob("*.npy"):
             old.unlink()
     done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
-    trials = make_trials(runs, args.densities, args.seed)
+    trials = make_trials(runs, args.densities, args.seed, load_layout())
     drawn = {(t.rho, t.index) for t in drawn_trials(trials)}
     (out / "paths").mkdir(exist_ok=True)
-    jobs = [(t, m, args.max_time, _path_file(out, t.rho, t.index, m) if (t.rho, t.index) in drawn else None)
+    jobs = [(t, m, study, args.max_time, _path_file(out, t.rho, t.index, m) if (t.rho, t.index) in drawn else None)
             for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
     new_file = not csv_path.exists()
     # Each worker is one process on one core: library threads beside it would only contend for the cores.
@@ -287,7 +295,7 @@ def main(argv=None) -> int:
     rows = [r for r in read_runs(csv_path) if r["method"] in args.methods and r["rho"] in args.densities]
     write_tables(out, rows, args.densities, args.methods)
     write_plots(out, rows, args.densities, args.methods)
-    paths = write_path_plots(out, trials, args.methods)
+    paths = write_path_plots(out, trials, args.methods, study)
     print((out / "table.md").read_text())
     print(f"montecarlo: {len(jobs)} runs in {time.monotonic() - start:.0f} s; wrote {out}/runs.csv, table.md, "
           f"table.csv, metrics.png{', paths.png' if paths else ''}")

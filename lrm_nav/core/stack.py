@@ -1,0 +1,155 @@
+"""The settings of each executable of the stack: the component settings it wraps, plus what only the node
+needs (file paths, rates, topics). A node declares its ROS parameters from these classes; the Monte-Carlo
+study reads the same YAML files into them. Parameter names are the classes' flat names (INTERFACES.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from lrm_nav.core.fused_map import FusionSettings
+from lrm_nav.core.grid import FrameSettings, WindowSettings
+from lrm_nav.core.layers.dynamic import DynamicSettings
+from lrm_nav.core.layers.slope import SlopeTiers
+from lrm_nav.core.layers.static import StaticSettings
+from lrm_nav.core.layers.terrain import TerrainSettings
+from lrm_nav.core.mppi.controller import ControllerSettings
+from lrm_nav.core.q500m import DriveSettings
+from lrm_nav.core.settings import CameraRig, nested, setting
+
+LABEL_SOURCES = ("segformer", "topic")
+BACKENDS = ("fake", "luci")
+
+
+@dataclass(frozen=True)
+class MapExtent:
+    """The area a precomputed map covers."""
+
+    extent: tuple[float, ...] = setting((-50.0, -50.0, 50.0, 50.0), "area to publish: xmin, ymin, xmax, ymax "
+                                                                   "in world_frame", "m")
+
+    def validate(self) -> None:
+        if len(self.extent) != 4 or not (self.extent[2] > self.extent[0] and self.extent[3] > self.extent[1]):
+            raise ValueError(f"extent must be [xmin, ymin, xmax, ymax] with max > min, got {list(self.extent)}")
+
+
+@dataclass(frozen=True)
+class SlopeLayerSettings:
+    window: WindowSettings = nested(WindowSettings)
+    dem_file: str = setting("", "GeoTIFF DEM in any CRS: projected (metres) or geographic (FABDEM, SRTM)")
+    dem_origin: tuple[float, ...] = setting((float("nan"), float("nan")),
+                                            "the point of the DEM's CRS that is world (0, 0): metres, or lon/lat "
+                                            "for a geographic CRS; NaN for the DEM's centre", "CRS units")
+    dem_yaw: float = setting(0.0, "angle of the world x axis, counter-clockwise from the DEM's east", "rad")
+    area: MapExtent = nested(MapExtent)
+    tiers: SlopeTiers = nested(SlopeTiers)
+
+    def validate(self) -> None:
+        if len(self.dem_origin) != 2:
+            raise ValueError(f"dem_origin must be [x, y] in the DEM's CRS, got {list(self.dem_origin)}")
+
+
+@dataclass(frozen=True)
+class StaticLayerSettings:
+    window: WindowSettings = nested(WindowSettings)
+    map_file: str = setting("", "PLY point cloud in world_frame, as RTAB-Map exports it (File > Export clouds)")
+    cloud_topic: str = setting("", "a sensor_msgs/PointCloud2 topic such as /rtabmap/cloud_map; empty: the "
+                                   "file only")
+    area: MapExtent = nested(MapExtent)
+    band: StaticSettings = nested(StaticSettings)
+
+
+@dataclass(frozen=True)
+class CameraLayerSettings:
+    """What the two camera layers (terrain, dynamic) share: the window, the cameras, the update rate."""
+
+    window: WindowSettings = nested(WindowSettings)
+    rig: CameraRig = nested(CameraRig)
+    rate: float = setting(15.0, "most window updates per second (the paper's 15 Hz)", "Hz")
+    odom_timeout: float = setting(0.5, "frames are dropped while the newest pose is older than this", "s")
+
+    def validate(self) -> None:
+        if not self.rate > 0.0 or not self.odom_timeout > 0.0:
+            raise ValueError(f"rate and odom_timeout must be positive, got {self.rate}, {self.odom_timeout}")
+
+
+@dataclass(frozen=True)
+class TerrainLayerSettings:
+    camera: CameraLayerSettings = nested(CameraLayerSettings)
+    terrain: TerrainSettings = nested(TerrainSettings)
+    label_source: str = setting("segformer", "segformer: SegFormer on <ns>/color/image_raw; topic: class ids on "
+                                             "<ns>/segmentation/image_raw", choices=LABEL_SOURCES)
+    model_path: str = setting("", "a local Hugging Face SegFormer folder (save_pretrained); nothing is downloaded")
+    device: str = setting("auto", "auto (cuda where present, else cpu), cpu or cuda[:N]")
+    cost_table: str = setting("", "YAML of every ADE20K class to a cost; empty: the package's "
+                                  "config/ade20k_costs.yaml")
+    sync_slop: float = setting(0.05, "a colour or label image pairs with the depth image of a stamp this close",
+                               "s")
+
+    def validate(self) -> None:
+        if not self.sync_slop >= 0.0:
+            raise ValueError(f"sync_slop must not be negative, got {self.sync_slop}")
+
+
+@dataclass(frozen=True)
+class DynamicLayerSettings:
+    camera: CameraLayerSettings = nested(CameraLayerSettings)
+    dynamic: DynamicSettings = nested(DynamicSettings)
+
+
+@dataclass(frozen=True)
+class RiskFusionSettings:
+    fusion: FusionSettings = nested(FusionSettings)
+    rate: float = setting(10.0, "fused maps per second while inputs pause (a new live layer goes out at once)",
+                          "Hz")
+
+    def validate(self) -> None:
+        if not self.rate > 0.0:
+            raise ValueError(f"rate must be positive, got {self.rate}")
+
+
+@dataclass(frozen=True)
+class CmdVelSettings:
+    use_stamped_cmd_vel: bool = setting(False, "/cmd_vel as geometry_msgs/TwistStamped instead of Twist")
+
+
+@dataclass(frozen=True)
+class MPPIControllerSettings:
+    frame: FrameSettings = nested(FrameSettings)
+    controller: ControllerSettings = nested(ControllerSettings)
+    rate: float = setting(10.0, "control cycles per second", "Hz")
+    cmd_vel: CmdVelSettings = nested(CmdVelSettings)
+
+    def validate(self) -> None:
+        if not self.rate > 0.0:
+            raise ValueError(f"rate must be positive, got {self.rate}")
+
+
+@dataclass(frozen=True)
+class BaseDriverSettings:
+    """The chair behind ``/cmd_vel``: its envelope and watchdog, how often its pose goes out, its mass."""
+
+    drive: DriveSettings = nested(DriveSettings)
+    odom_rate: float = setting(50.0, "/odom messages (and simulation steps) per second", "Hz")
+    mass: float = setting(250.0, "the fake chair's mass: chair with batteries about 150 kg plus a 100 kg "
+                                 "patient", "kg")
+
+    def validate(self) -> None:
+        if not self.odom_rate > 0.0 or not self.mass > 0.0:
+            raise ValueError(f"odom_rate and mass must be positive, got {self.odom_rate}, {self.mass}")
+
+
+@dataclass(frozen=True)
+class Q500MBaseSettings:
+    frame: FrameSettings = nested(FrameSettings)
+    backend: str = setting("fake", "fake: the pymunk chair; luci: the LUCI payload (needs luci_messages)",
+                           choices=BACKENDS)
+    initial_pose: tuple[float, ...] = setting((0.0, 0.0, 0.0), "the fake chair's start: x, y, yaw", "m, m, rad")
+    scenario: str = setting("", "the fake base's world file (obstacles, terrain, hills); empty: open flat ground")
+    driver: BaseDriverSettings = nested(BaseDriverSettings)
+    base_frame: str = setting("base_link", "child frame of /odom")
+    cmd_vel: CmdVelSettings = nested(CmdVelSettings)
+
+    def validate(self) -> None:
+        if len(self.initial_pose) != 3:
+            raise ValueError(f"initial_pose must be [x, y, yaw], got {list(self.initial_pose)}")

@@ -1,0 +1,3 @@
+from lrm_nav.study.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,238 @@
+"""One run of the paired Monte-Carlo study: a trial driven with one fusion method, without DDS.
+
+The run builds the stack's ``Pipeline`` from the nodes' own params files (``io.config.load_stack``), changing
+only what the study varies (``config/montecarlo.yaml``'s overrides, the trial's world and the method), and
+steps simulated time: the trial's world writes its DEM and prior map, which the slope and static layers
+read with the nodes' code; the field simulation's cameras feed the terrain and dynamic layers as the
+Orbbec driver would; fusion, the route and MPPI decide; the pymunk chair drives behind the command gate.
+Run i at density rho uses the same world, people and mission for every method.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import tempfile
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import yaml
+
+from lrm_nav.core.camera import depth_from_millimetres
+from lrm_nav.core.grid import LETHAL, GridGeometry
+from lrm_nav.core.layers.static import static_layer
+from lrm_nav.core.mppi.controller import State
+from lrm_nav.core.mppi.route import RouteSettings, plan_route
+from lrm_nav.core.pipeline import Pipeline, StackSettings
+from lrm_nav.core.q500m import Footprint
+from lrm_nav.core.settings import from_flat, nested, setting
+from lrm_nav.core.stack import RiskFusionSettings
+from lrm_nav.io.config import load_cost_table, load_settings, load_stack, node_files
+from lrm_nav.io.dem import slope_layer_map
+from lrm_nav.io.paths import config_path
+from lrm_nav.io.ply import read_ply_points
+from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
+from lrm_nav.sim.truth import true_risk
+from lrm_nav.sim.world import World, generate_world
+from lrm_nav.study.trials import Trial
+from lrm_nav.world_files import load_layout, method_overrides, site_overrides, write_world
+
+METHODS = ("noisy_or", "max", "log_odds", "none")
+
+
+@dataclass(frozen=True)
+class RunRules:
+    """How a run ends, and what counts as high risk."""
+
+    speed_for_timeout: float = setting(0.25, "a run times out after its shortest path at this speed ...", "m/s")
+    timeout_margin: float = setting(30.0, "... plus this", "s")
+    stuck_seconds: float = setting(25.0, "no stuck_distance of progress in this long: stuck", "s")
+    stuck_distance: float = setting(0.3, "progress that resets the stuck clock", "m")
+    high_risk: float = setting(0.3, "ground-truth risk above this is a high-risk zone (the paper's threshold)",
+                               "0..1")
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """``config/montecarlo.yaml``: the study's trials, its run rules, and the node parameters it changes."""
+
+    runs: int = setting(50, "runs per density")
+    densities: tuple[float, ...] = setting((1.0, 1.5, 2.0), "hazard densities rho")
+    methods: tuple[str, ...] = setting(METHODS, "fusion methods compared")
+    seed: int = setting(0, "seed of the trials")
+    rules: RunRules = nested(RunRules)
+    # ((node, ((parameter, value), ...)), ...): what the study runs in place of the shipped params files,
+    # frozen so that a study (and the trials it caches) hashes by value.
+    overrides: tuple = field(default=(), metadata={"mounts": True})
+
+    def override_map(self) -> dict:
+        return {node: dict(values) for node, values in self.overrides}
+
+    def validate(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or self.runs < 1 or not self.densities:
+            raise ValueError(f"a study needs runs >= 1, densities and methods among {METHODS}")
+
+
+def load_study(path=None) -> StudySettings:
+    """The study's settings from ``path`` (default: the package's config/montecarlo.yaml)."""
+    data = yaml.safe_load(open(path or config_path("montecarlo.yaml")).read()) or {}
+    settings = from_flat(StudySettings, data.get("study") or {})
+    return dataclasses.replace(settings, overrides=freeze_overrides(data.get("overrides") or {}))
+
+
+def freeze_overrides(overrides: dict) -> tuple:
+    """{node: {name: value}} as nested tuples (lists as tuples), hashable and ordered."""
+    def frozen(v):
+        return tuple(frozen(x) for x in v) if isinstance(v, (list, tuple)) else v
+    return tuple((node, tuple(sorted((k, frozen(v)) for k, v in values.items())))
+                 for node, values in sorted(overrides.items()))
+
+
+def _merge(*overrides: dict) -> dict:
+    out: dict = {}
+    for part in overrides:
+        for node, values in part.items():
+            out.setdefault(node, {}).update(values)
+    return out
+
+
+@dataclass
+class TrialSetting:
+    """What every method's run of a trial shares: the world, what its layers read from its files, the
+    ground truth and the shortest path. Arrays are read-only: no run may change what the next starts from."""
+
+    world: World
+    stack: StackSettings  # with the trial's site; the method is set per run
+    field: FieldSimSettings
+    slope: tuple  # (risk, geometry) as slope_layer publishes it
+    static: tuple  # (risk, geometry) as static_layer publishes it
+    truth: np.ndarray  # ground-truth risk 0..100 on the slope map's grid
+    optimal: float  # l of SPL (m)
+    site: dict = field(default_factory=dict)  # the trial's parameter overrides
+
+
+def trial_overrides(study: StudySettings, world: World, files) -> dict:
+    """The study's overrides, then the trial's site (its files, its extent on the windows' lattice)."""
+    resolution = load_settings(RiskFusionSettings, "risk_fusion").fusion.window.resolution
+    return _merge(study.override_map(), site_overrides(world, files, resolution))
+
+
+@functools.lru_cache(maxsize=2)
+def trial_setting(trial: Trial, study: StudySettings) -> TrialSetting:
+    """Build a trial's world once per trial and process (a worker runs all methods of a trial together):
+    its files are written to a scratch folder and read back by the slope and static layers' own code."""
+    layout = load_layout()
+    world = generate_world(trial.world_seed, trial.rho, layout)
+    with tempfile.TemporaryDirectory(prefix="lrm_trial_") as scratch:
+        files = write_world(world, scratch)
+        site = trial_overrides(study, world, files)
+        stack = load_stack(overrides=site)
+        slope = slope_layer_map(stack.slope)
+        static_geometry = GridGeometry.covering(*stack.static.area.extent, stack.static.window.resolution)
+        static = static_layer(read_ply_points(stack.static.map_file), static_geometry, stack.static.band)
+    field_settings = load_settings(FieldSimSettings, "field_sim", node_files("field_sim"), site.get("field_sim"))
+    truth = true_risk(world, slope.geometry, load_cost_table(stack.terrain.cost_table or None), stack.slope.tiers)
+    for layer in (slope.risk, static, truth):
+        layer.setflags(write=False)
+    optimal = shortest_path_length(static, static_geometry, trial.start, trial.goal)
+    return TrialSetting(world, stack, field_settings, (slope.risk, slope.geometry), (static, static_geometry), truth,
+                        optimal, site)
+
+
+def shortest_path_length(static: np.ndarray, geometry: GridGeometry, start, goal) -> float:
+    """l of SPL: the shortest collision-free path in the layout (walls and keep-outs, inflated by the real
+    chair's half-width), ignoring risk."""
+    mu = np.where(static >= LETHAL, 1.0, 0.0).astype(np.float32)
+    shortest = RouteSettings(risk_weight=0.0, clearance_weight=0.0)
+    route = plan_route(mu, geometry, start[:2], goal, Footprint.q500m().width / 2.0, shortest, lethal=1.0)
+    if route is None:
+        return math.hypot(goal[0] - start[0], goal[1] - start[1])
+    pts = np.vstack([start[:2], route, goal])
+    return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+
+
+def run_stack(setting: TrialSetting, method: str) -> StackSettings:
+    """The stack of a trial's run with ``method``: the shipped config, the study's and the trial's
+    overrides, and the method."""
+    return load_stack(overrides=_merge(setting.site, method_overrides(method)))
+
+
+def run_trial(trial: Trial, method: str, study: StudySettings | None = None, keep_path: bool = False,
+              max_time: float = 0.0) -> dict:
+    """Drive one trial with ``method``; returns its record (metrics, and the path if asked)."""
+    study = study or load_study()
+    setting = trial_setting(trial, study)
+    rules = study.rules
+    stack = run_stack(setting, method)
+    pipeline = Pipeline(stack, load_cost_table(stack.terrain.cost_table or None))
+    pipeline.set_precomputed("slope", *setting.slope, 0.0)
+    pipeline.set_precomputed("static", *setting.static, 0.0)
+    pipeline.controller.set_goal(*trial.goal)
+    sim = FieldSimulation(setting.world, setting.field, trial.start)
+
+    timeout = setting.optimal / rules.speed_for_timeout + rules.timeout_margin
+    if max_time:
+        timeout = min(timeout, max_time)
+    dt = 1.0 / stack.controller.rate
+    physics_steps = max(1, int(round(setting.field.driver.odom_rate * dt)))
+    physics_dt = dt / physics_steps
+    camera_period = 1.0 / setting.field.cameras.camera_rate
+    t, next_frame = 0.0, 0.0
+    path = [trial.start[:2]]
+    least_clearance = math.inf
+    progress_at, progress_pos = 0.0, np.array(trial.start[:2])
+    outcome = "timeout"
+    while t < timeout:
+        x, y, yaw = sim.chair.pose
+        if t >= next_frame:
+            base = sim.base_pose()
+            for shot in sim.shoot(t, base, colour=False):
+                pipeline.add_frame(shot.camera, depth_from_millimetres(shot.depth_mm), shot.labels, sim.intrinsics,
+                                   base, t)
+            next_frame += camera_period
+            pipeline.publish_layers(x, y, t)
+        decision = pipeline.control((x, y, yaw), sim.chair.velocity, t)
+        if decision.state is State.REACHED:
+            outcome = "success"
+            break
+        # The people walk at the control rate; their bodies glide to the new places over the physics steps.
+        sim.move_people(dt)
+        for _ in range(physics_steps):
+            sim.drive(*pipeline.wheels(t, physics_dt), physics_dt)
+            t += physics_dt
+        x, y, yaw = sim.chair.pose
+        path.append((x, y))
+        least_clearance = min(least_clearance, sim.clearance())
+        if math.hypot(x - progress_pos[0], y - progress_pos[1]) > rules.stuck_distance:
+            progress_at, progress_pos = t, np.array([x, y])
+        elif t - progress_at > rules.stuck_seconds:
+            outcome = "stuck"
+            break
+    return _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path)
+
+
+def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rules, keep_path) -> dict:
+    length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
+    geometry = setting.slope[1]
+    col, row = geometry.world_to_cell(path[:, 0], path[:, 1])
+    ok = geometry.contains_cell(col, row)
+    met = setting.truth[row[ok], col[ok]]
+    success = outcome == "success"
+    chair = sim.chair
+    record = {
+        **{k: v for k, v in asdict(trial).items() if k not in ("start", "goal")},
+        "method": method, "outcome": outcome, "success": int(success),
+        "path_m": round(length, 3), "shortest_m": round(setting.optimal, 3),
+        "spl": round(setting.optimal / max(length, setting.optimal), 4) if success else 0.0,
+        "clearance_m": round(least_clearance, 4) if math.isfinite(least_clearance) else 0.0,
+        "collisions": int(chair.contacts), "collided": int(chair.contacts > 0),
+        "structure_contacts": chair.contacts_by["structure"], "person_contacts": chair.contacts_by["person"],
+        "high_risk_entry": int((met > 100.0 * rules.high_risk).any()),
+        "peak_risk": round(float(met.max()) / 100.0, 4) if met.size else 0.0,
+        "time_s": round(t, 2),
+    }
+    if keep_path:
+        record["path"] = path
+    return record

@@ -1,0 +1,74 @@
+"""The study's trials: one paired run per (density, index), the same world, people and mission for every
+fusion method. Missions follow the paper's three profiles in turn (intake, transfer, egress)."""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from lrm_nav.sim.world import World, generate_world
+
+PROFILES = ("intake", "transfer", "egress")
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One paired run: the world (seed, rho) and the mission, the same for every method."""
+
+    index: int
+    rho: float
+    world_seed: int
+    profile: str
+    start: tuple  # (x, y, yaw)
+    goal: tuple  # (x, y)
+
+
+def _zone_point(world: World, zone: str, rng) -> tuple:
+    """A random point in the middle of a zone where a chair can stand: no slope patch steeper than
+    ``STANDING_SLOPE_DEG`` within ``STANDING_ROOM`` m (a patient is not met on a 20 degree bank)."""
+    z = world.layout["zones"][zone]
+    for _ in range(100):
+        point = (float(z["center"][0] + rng.uniform(-0.3, 0.3) * z["size"][0]),
+                 float(z["center"][1] + rng.uniform(-0.3, 0.3) * z["size"][1]))
+        if _standable(world, point):
+            return point
+    return float(z["center"][0]), float(z["center"][1])
+
+
+STANDING_SLOPE_DEG = 15.0
+STANDING_ROOM = 1.2
+
+
+def _standable(world: World, point) -> bool:
+    angles = np.linspace(0.0, 2.0 * math.pi, 12, endpoint=False)
+    for r in (0.0, STANDING_ROOM / 2.0, STANDING_ROOM):
+        for a in angles[: 1 if r == 0.0 else None]:
+            _, gx, gy = world.ground_at(point[0] + r * math.cos(a), point[1] + r * math.sin(a))
+            if math.degrees(math.atan(math.hypot(gx, gy))) >= STANDING_SLOPE_DEG:
+                return False
+    return True
+
+
+def make_trials(runs: int, densities, seed: int, layout: dict) -> list[Trial]:
+    """``runs`` trials per density on ``layout``; profiles in turn, random start and goal within each profile."""
+    trials = []
+    for rho in densities:
+        for i in range(runs):
+            world_seed = zlib.crc32(f"{seed}-{rho}-{i}".encode()) & 0x7FFFFFFF
+            rng = np.random.default_rng(world_seed + 1)
+            world = generate_world(world_seed, rho, layout)
+            tents = list(world.tents)
+            profile = PROFILES[i % 3]
+            if profile == "intake":
+                start, goal = _zone_point(world, "triage", rng), tents[int(rng.integers(4))].inside
+            elif profile == "transfer":
+                a, b = rng.choice(4, size=2, replace=False)
+                start, goal = tents[int(a)].inside, tents[int(b)].inside
+            else:
+                start, goal = tents[int(rng.integers(4))].inside, _zone_point(world, "discharge", rng)
+            yaw = math.atan2(goal[1] - start[1], goal[0] - start[0])
+            trials.append(Trial(i, float(rho), world_seed, profile, (start[0], start[1], yaw), tuple(goal)))
+    return trials

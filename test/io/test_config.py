@@ -1,0 +1,79 @@
+"""The one loader of the shipped config: every key of every params file is a parameter of its node, the
+shared hardware files reach the nodes that use them, and rcl's precedence is followed."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from lrm_nav.core.settings import SettingsError, parameters, to_flat
+from lrm_nav.executables import EXECUTABLES, settings_class
+from lrm_nav.io.config import SHARED_FILES, load_settings, load_stack, node_files, own_file
+from lrm_nav.io.paths import config_path
+
+CONFIG = Path(config_path("risk_fusion.yaml")).parent
+
+
+def test_every_executable_has_a_params_file_whose_keys_are_its_parameters():
+    for executable in EXECUTABLES:
+        path = CONFIG / own_file(executable)
+        assert path.is_file(), f"{executable} has no config/{own_file(executable)}"
+        keys = set(yaml.safe_load(path.read_text())[executable]["ros__parameters"])
+        settings = load_settings(settings_class(executable), executable)  # strict: an unknown key raises
+        declared = set(to_flat(settings))
+        assert keys <= declared, f"{path.name}: {sorted(keys - declared)} are not parameters of {executable}"
+
+
+def test_every_params_file_in_config_belongs_to_an_executable_or_is_shared():
+    known = {own_file(e) for e in EXECUTABLES} | set(SHARED_FILES)
+    others = {"ade20k_costs.yaml", "field_hospital.yaml", "missions.yaml", "montecarlo.yaml", "mppi_paper.yaml"}
+    assert {p.name for p in CONFIG.glob("*.yaml")} == known | others
+
+
+def test_the_shared_files_reach_every_node_that_has_their_parameters():
+    rig = yaml.safe_load((CONFIG / "camera_rig.yaml").read_text())["/**"]["ros__parameters"]
+    envelope = yaml.safe_load((CONFIG / "q500m_envelope.yaml").read_text())["/**"]["ros__parameters"]
+    for executable in EXECUTABLES:
+        flat = to_flat(load_settings(settings_class(executable), executable))
+        for shared in (rig, envelope):
+            for key, value in shared.items():
+                if key in flat or (key == "cameras" and "cameras" in flat):
+                    got = flat[key]
+                    assert list(got) == value if isinstance(value, list) else got == value, (executable, key)
+    stack = load_stack()
+    assert stack.terrain.camera.rig == stack.dynamic.camera.rig
+    assert stack.terrain.camera.rig.cameras == ("cam_left", "cam_right")
+    assert stack.drive.envelope.max_speed == envelope["max_speed"]
+
+
+def test_precedence_is_rcls(tmp_path):
+    # The node's own section first, then a /** section: a name in both takes the /** value, because rcl
+    # applies sections in the order their names first appear (and -p lands in /**, so it wins too).
+    own = tmp_path / "own.yaml"
+    own.write_text("risk_fusion:\n  ros__parameters:\n    rate: 5.0\n    stale_timeout: 2.0\n")
+    shared = tmp_path / "shared.yaml"
+    shared.write_text("/**:\n  ros__parameters:\n    rate: 7.0\n    cameras: [x]\n")
+    cls = settings_class("risk_fusion")
+    settings = load_settings(cls, "risk_fusion", [own, shared])
+    assert settings.rate == 7.0 and settings.fusion.stale_timeout == 2.0  # cameras: not a fusion parameter
+    assert load_settings(cls, "risk_fusion", [shared, own]).rate == 5.0
+    assert load_settings(cls, "risk_fusion", [own, shared], {"rate": 3.0}).rate == 3.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("risk_fusion:\n  ros__parameters:\n    rtae: 5.0\n")
+    with pytest.raises(SettingsError, match="risk_fusion: unknown parameter.*rtae"):
+        load_settings(cls, "risk_fusion", [bad])
+    with pytest.raises(SettingsError, match="not found"):
+        load_settings(cls, "risk_fusion", [tmp_path / "none.yaml"])
+
+
+def test_the_stack_takes_overrides_per_node():
+    stack = load_stack(overrides={"mppi_controller": {"sigma_w": 0.3}, "risk_fusion": {"method": "max"}})
+    assert stack.controller.controller.mppi.sigma_w == 0.3
+    assert stack.fusion.fusion.rule.method == "max"
+    assert load_stack().controller.controller.mppi.sigma_w == 0.1  # the shipped value, untouched
+
+
+def test_node_files_are_the_own_file_then_the_shared_ones():
+    assert [p.name for p in node_files("q500m_base")] == ["q500m.yaml", *SHARED_FILES]
+    names = {p.name for p in parameters(settings_class("terrain_layer"))}
+    assert "cameras" in names
