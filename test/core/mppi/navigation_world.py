@@ -33,9 +33,20 @@ def outline_hits_lethal(mu, pose, footprint=Footprint.q500m()):
     return bool((mu[row, col] >= 1.0).any())
 
 
+def paper_settings() -> ControllerSettings:
+    """The controller as shipped, with the paper's MPPI values (config/mppi_paper.yaml) on top, through the
+    same loader the node's params files and the study go through."""
+    from lrm_nav.core.stack import MPPIControllerSettings
+    from lrm_nav.io.config import load_settings
+    from lrm_nav.io.paths import config_path
+
+    files = [config_path("mppi_controller.yaml"), config_path("mppi_paper.yaml")]
+    return load_settings(MPPIControllerSettings, "mppi_controller", files).controller
+
+
 def drive(mu, goal, settings=None, start=(0.0, 0.0, 0.0), steps=400, precomputed=False):
     """Close the loop: window around the chair -> controller -> perfect unicycle. Returns (poses, decisions)."""
-    settings = settings or ControllerSettings()
+    settings = settings or paper_settings()
     ctrl = NavigationController(settings)
     if precomputed:
         ctrl.set_precomputed("static", np.where(mu >= 1.0, 100.0, 0.0).astype(np.float32), WORLD)
