@@ -1,6 +1,7 @@
 # ADE20K (SceneParse150) class -> traversability cost for the Q500M, the paper's three tiers.
 # Every one of the 150 classes must be here (id: [name, cost]); a missing or misnamed class is an
-# error at start-up. Names follow ../shared/data/ade20k_id2label.json (trailing spaces dropped).
+# error at start-up. Names follow the Hugging Face ADE20K label
+# file (test/data/ade20k_id2label.json; trailing spaces dropped).
 #
 # Low risk (<= 10): hard, high-traction surfaces: floor, sidewalk, road, path, runway; rugs and
 #   boardwalk-like decks (bridge, pier) slightly higher for edges and gaps.

@@ -1,9 +1,12 @@
-"""Every executable of the package and the settings class its parameters come from (without importing
-ROS: the study and the docs read this too)."""
+"""Every executable of the package: the settings class its parameters come from and the topics it
+publishes and subscribes to (without importing ROS: the study and the docs read this too). The
+integration tests check each running node against what is written here, and docs/INTERFACES.md is
+generated from it (``scripts/interfaces_doc``)."""
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
 
 # executable -> (module, settings class); each node declares exactly the parameters of its class.
 EXECUTABLES = {
@@ -22,3 +25,146 @@ EXECUTABLES = {
 def settings_class(executable: str):
     module, name = EXECUTABLES[executable]
     return getattr(importlib.import_module(module), name)
+
+
+# The QoS profiles the nodes use, by the names the tables below give them.
+QOS = {
+    "latched": "reliable, transient local, keep last 1 (like map_server: a late subscriber still gets the map)",
+    "live": "reliable, volatile, keep last 5",
+    "sensor_data": "best effort, volatile, keep last 5 (rclpy's qos_profile_sensor_data)",
+    "default": "reliable, volatile, keep last 10",
+}
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic of an executable: ``<ns>`` stands for each camera namespace of its ``cameras``."""
+
+    name: str
+    type: str  # pkg/msg/Name
+    qos: str  # a key of QOS
+    direction: str  # "out" (publishes) or "in" (subscribes)
+    meaning: str
+    when: tuple = ()  # (parameter, value) it depends on; value None: the parameter is set (not empty)
+
+    def applies(self, values: dict) -> bool:
+        """Whether the node has this topic with its parameters ``values`` (flat names)."""
+        if not self.when:
+            return True
+        name, value = self.when
+        return bool(values[name]) if value is None else values[name] == value
+
+    def condition(self) -> str:
+        if not self.when:
+            return ""
+        name, value = self.when
+        return f"{name} set" if value is None else f"{name}: {str(value).lower() if isinstance(value, bool) else value}"
+
+
+def topics_of(executable: str, values: dict) -> list[tuple[str, Topic]]:
+    """(resolved name, topic) of every topic ``executable`` has with parameters ``values``: each camera
+    namespace for ``<ns>``, the parameter's value for ``<parameter>`` (absolute names, as in the ROS graph);
+    the bag's own topics left out."""
+    out = []
+    for topic in TOPICS[executable]:
+        if not topic.applies(values) or topic.name.startswith("<every"):
+            continue
+        if topic.name.startswith("<ns>"):
+            out += [("/" + ns.strip("/") + topic.name[4:], topic) for ns in values["cameras"]]
+        elif topic.name.startswith("<"):
+            out.append((values[topic.name.strip("<>")], topic))
+        else:
+            out.append((topic.name, topic))
+    return out
+
+
+def _diagnostics() -> Topic:
+    return Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "default", "out",
+                 "one status per input and output, on every change and at 1 Hz")
+
+
+_ODOM_IN = Topic("/odom", "nav_msgs/msg/Odometry", "sensor_data", "in", "the chair's pose (frame world_frame)")
+_CAMERA_IN = [
+    Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in",
+          "depth aligned to colour: 16UC1 mm or 32FC1 m; 0, NaN, inf: no return"),
+    Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "sensor_data", "in", "the pinhole intrinsics"),
+]
+
+TOPICS = {
+    "slope_layer": [
+        Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "out", "slope tiers over extent, once"),
+        _diagnostics()],
+    "static_layer": [
+        Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "out",
+              "static obstacles and keep-outs over extent; again on each new cloud"),
+        Topic("<cloud_topic>", "sensor_msgs/msg/PointCloud2", "default", "in",
+              "a prior-map cloud in world_frame (reliable, keep last 1)", when=("cloud_topic", None)),
+        _diagnostics()],
+    "terrain_layer": [
+        *_CAMERA_IN,
+        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in",
+              "ADE20K class ids, mono8 or mono16", when=("label_source", "topic")),
+        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in", "colour, rgb8 or bgr8",
+              when=("label_source", "segformer")),
+        _ODOM_IN,
+        Topic("/lrm/risk/terrain", "nav_msgs/msg/OccupancyGrid", "live", "out",
+              "semantic traversability, the live window around the chair"),
+        _diagnostics()],
+    "dynamic_layer": [
+        *_CAMERA_IN, _ODOM_IN,
+        Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "in",
+              "returns near its obstacles are not moving hazards"),
+        Topic("/lrm/risk/dynamic", "nav_msgs/msg/OccupancyGrid", "live", "out",
+              "moving hazards, the live window around the chair"),
+        _diagnostics()],
+    "risk_fusion": [
+        Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "in", "the slope layer"),
+        Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "in", "the static layer"),
+        Topic("/lrm/risk/terrain", "nav_msgs/msg/OccupancyGrid", "live", "in", "the terrain layer"),
+        Topic("/lrm/risk/dynamic", "nav_msgs/msg/OccupancyGrid", "live", "in", "the dynamic layer"),
+        _ODOM_IN,
+        Topic("/lrm/risk/fused", "nav_msgs/msg/OccupancyGrid", "live", "out",
+              "round(100 mu_fused) on the window around the chair; withheld while a layer is missing or stale"),
+        _diagnostics()],
+    "mppi_controller": [
+        Topic("/lrm/risk/fused", "nav_msgs/msg/OccupancyGrid", "live", "in", "the fused map MPPI plans over"),
+        Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "in", "for the global route"),
+        Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "in", "for the global route"),
+        _ODOM_IN,
+        Topic("/goal_pose", "geometry_msgs/msg/PoseStamped", "default", "in", "the goal (RViz convention)"),
+        Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "out", "the command; zero when stopped",
+              when=("use_stamped_cmd_vel", False)),
+        Topic("/cmd_vel", "geometry_msgs/msg/TwistStamped", "live", "out", "the command; zero when stopped",
+              when=("use_stamped_cmd_vel", True)),
+        Topic("/lrm/mppi/plan", "nav_msgs/msg/Path", "live", "out", "the optimal rollout"),
+        Topic("/lrm/route", "nav_msgs/msg/Path", "live", "out", "the global route MPPI tracks"),
+        Topic("/lrm/mission/status", "std_msgs/msg/String", "live", "out",
+              "JSON: mission, goal, state (active, reached, aborted), reason; on change and at 1 Hz"),
+        _diagnostics()],
+    "q500m_base": [
+        Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands, clamped to the envelope",
+              when=("use_stamped_cmd_vel", False)),
+        Topic("/cmd_vel", "geometry_msgs/msg/TwistStamped", "live", "in", "commands, clamped to the envelope",
+              when=("use_stamped_cmd_vel", True)),
+        Topic("/odom", "nav_msgs/msg/Odometry", "live", "out", "the chair's pose and speed at odom_rate",
+              when=("backend", "fake")),
+        Topic("/luci/remote_joystick", "luci_messages/msg/LuciJoystick", "default", "out",
+              "LUCI joystick commands", when=("backend", "luci")),
+        _diagnostics()],
+    "field_sim": [
+        Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands to the simulated chair"),
+        Topic("/odom", "nav_msgs/msg/Odometry", "live", "out", "the simulated chair's pose at odom_rate"),
+        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "rgb8"),
+        Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "16UC1 millimetres"),
+        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "mono8 ADE20K ids"),
+        Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "sensor_data", "out", "intrinsics"),
+        Topic("/lrm/sim/people", "geometry_msgs/msg/PoseArray", "live", "out", "ground truth: the people"),
+        Topic("/lrm/sim/contacts", "std_msgs/msg/Int32", "live", "out", "ground truth: contact events so far"),
+        Topic("/lrm/sim/clearance", "std_msgs/msg/Float32", "live", "out",
+              "ground truth: least distance from the chair's outline to a wall or person (m)"),
+        _diagnostics()],
+    "bag_replay": [
+        Topic("<every topic of the bag>", "<its type>", "default", "out", "the bag's messages at their timing"),
+        Topic("/clock", "rosgraph_msgs/msg/Clock", "default", "out", "the bag's time", when=("clock", True)),
+        _diagnostics()],
+}

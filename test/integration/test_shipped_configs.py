@@ -2,19 +2,21 @@
 and declares exactly the parameters of its settings class, with their defaults."""
 
 import pytest
-from dem_files import SHARED_DEM
+from dem_files import geographic_dem
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
 from lrm_nav.core.settings import to_flat
-from lrm_nav.executables import settings_class
+from lrm_nav.executables import settings_class, topics_of
 from lrm_nav.io.config import load_settings, node_files
 from lrm_nav.io.ply import write_ply_points
 from lrm_nav.process import wait_for
 
 CASES = {
     "risk_fusion": ({}, "fusing slope"),
-    "slope_layer": ({"dem_file": str(SHARED_DEM)}, "published"),
+    "slope_layer": ({"dem_file": "<geographic DEM>"}, "published"),
     "terrain_layer": ({"label_source": "topic"}, "terrain from segmentation topics, cameras ['cam_left', 'cam_right']"),
     "dynamic_layer": ({}, "moving hazards from cameras ['cam_left', 'cam_right']"),
     "mppi_controller": ({}, "MPPI 1000 x 40"),
@@ -30,6 +32,8 @@ def test_node_starts_from_its_config(node, launch, ros, tmp_path):
         params, expect = {"map_file": str(ply)}, "static map from"
     else:
         params, expect = CASES[node]
+    if node == "slope_layer":
+        params = {"dem_file": str(geographic_dem(tmp_path / "dem.tif"))}
     # As bringup and the launch file start it: the shared hardware files, then the node's own.
     proc = launch(node, params_file=node_files(node), params=params)
     assert wait_for(lambda: expect in proc.log() or not proc.alive(), 60.0)
@@ -49,6 +53,34 @@ def test_node_starts_from_its_config(node, launch, ros, tmp_path):
     assert wait_for(values.done, 10.0)
     for name, value in zip(names, values.result().values):
         assert same(parameter_value_to_python(value), expected[name]), name
+    # Its topics, as the ROS graph sees them, are those lrm_nav/executables.py (and docs/INTERFACES.md) give.
+    wanted = {"out": set(), "in": set()}
+    qos = {}
+    for topic_name, topic in topics_of(node, expected):
+        wanted[topic.direction].add((topic_name, topic.type))
+        qos[(topic_name, topic.direction)] = topic.qos
+    graph = ros.node
+
+    def endpoints():
+        pubs = {(t, ty) for t, types in graph.get_publisher_names_and_types_by_node(node, "/") for ty in types}
+        subs = {(t, ty) for t, types in graph.get_subscriber_names_and_types_by_node(node, "/") for ty in types}
+        ours = lambda pairs: {p for p in pairs if p[0] not in ("/rosout", "/parameter_events")}  # noqa: E731
+        return {"out": ours(pubs), "in": ours(subs)}
+
+    assert wait_for(lambda: endpoints() == wanted, 10.0), (endpoints(), wanted)
+    for (topic_name, direction), profile in qos.items():
+        infos = (graph.get_publishers_info_by_topic if direction == "out" else graph.get_subscriptions_info_by_topic)(
+            topic_name)
+        mine = [i.qos_profile for i in infos if i.node_name == node]
+        assert mine and all(matches(q, profile) for q in mine), (topic_name, profile, mine)
+
+
+def matches(qos, profile: str) -> bool:
+    """Whether a discovered QoS is the named profile's (reliability and durability; depth is not discovered)."""
+    reliable = profile != "sensor_data"
+    latched = profile == "latched"
+    return ((qos.reliability == ReliabilityPolicy.RELIABLE) == reliable
+            and (qos.durability == DurabilityPolicy.TRANSIENT_LOCAL) == latched)
 
 
 def same(got, want) -> bool:

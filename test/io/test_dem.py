@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import rasterio
-from dem_files import SHARED_DEM, write_dem
+from dem_files import geographic_dem, write_dem
 from gdal_reference import LIBGDAL, gdaldem_slope
 from rasterio.transform import Affine
 
@@ -38,11 +38,12 @@ def test_projected_slope_matches_gdaldem(tmp_path):
 
 
 @needs_gdal
-def test_geographic_slope_matches_gdaldem_scaling_on_real_terrain(tmp_path):
-    dem = read_dem(SHARED_DEM)
+def test_geographic_slope_matches_gdaldem_scaling(tmp_path):
+    path = geographic_dem(tmp_path / "srtm_like.tif")
+    dem = read_dem(path)
     assert dem.geographic
     # GDAL >= 3.11 scales a geographic DEM by itself: yscale = (pi / 180) * a, xscale = yscale * cos(lat_c).
-    with rasterio.open(SHARED_DEM) as ds:
+    with rasterio.open(path) as ds:
         gt = ds.transform.to_gdal()
         lat_c = gt[3] + ds.height * gt[5] / 2.0
         z = ds.read(1).astype(np.float64)
@@ -57,8 +58,8 @@ def test_geographic_slope_matches_gdaldem_scaling_on_real_terrain(tmp_path):
     ours = dem_slope_deg(dem)
     np.testing.assert_array_equal(np.isnan(ours), np.isnan(ref))
     assert np.nanmax(np.abs(ours - ref)) < 0.01
-    # Real terrain: mostly flat, a few steeper banks, and its nodata left unknown.
-    assert np.isnan(ours).any() and 0.0 < np.nanmedian(ours) < 2.0 and np.nanmax(ours) > 2.0
+    # A plain with a valley's banks, and its void left unknown.
+    assert np.isnan(ours).any() and 0.0 < np.nanmedian(ours) < 2.0 and np.nanmax(ours) > 5.0
 
 
 def test_placement_by_origin_and_yaw(tmp_path):
@@ -93,12 +94,12 @@ def test_cells_outside_the_dem_are_unknown(tmp_path):
     assert 0.3 < covered < 0.6
 
 
-def test_geographic_placement_of_the_real_dem():
-    dem = read_dem(SHARED_DEM)
-    risk, geometry, covered = slope_risk_grid(dem, dem_centre(dem), 0.0, [-2000, -2000, 2000, 2000], 30.0, TIERS)
+def test_geographic_placement(tmp_path):
+    dem = read_dem(geographic_dem(tmp_path / "srtm_like.tif"))
+    risk, geometry, covered = slope_risk_grid(dem, dem_centre(dem), 0.0, [-4000, -4000, 4000, 4000], 30.0, TIERS)
     assert covered > 0.5
     assert set(np.unique(risk[np.isfinite(risk)])) <= {0.0, 50.0, 80.0, 100.0}
-    assert (risk == 0.0).mean() > 0.5  # mostly flat terrain near Dallas-Fort Worth
+    assert (risk == 0.0).mean() > 0.5 and (risk >= 50.0).any()  # mostly flat, the valley's banks steeper
 
 
 def test_bad_files_give_one_clear_error(tmp_path):

@@ -1,0 +1,150 @@
+"""docs/INTERFACES.md, generated: the conventions, then every executable with its topics (from
+``executables.TOPICS``) and its parameters (from its settings class), so the document cannot drift from
+the code. ``scripts/interfaces_doc`` writes it; ``--check`` fails when the file is out of date."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from lrm_nav.core.settings import CameraMount, describe, parameters
+from lrm_nav.executables import EXECUTABLES, QOS, TOPICS, settings_class
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "INTERFACES.md"
+
+# What each executable is, in a line.
+WHAT = {
+    "slope_layer": "terrain slope tiers from a GeoTIFF DEM (rasterio, any CRS), published once, latched",
+    "static_layer": "static obstacles from a prior map (PLY file and/or a PointCloud2) and keep-out zones, latched",
+    "terrain_layer": "semantic traversability from RGB-D: SegFormer (or a segmentation topic), a cost per "
+                     "ADE20K class, back-projected onto the live window",
+    "dynamic_layer": "moving hazards from the live depth stream, less the static map",
+    "risk_fusion": "the four layers fused onto the live window around the chair",
+    "mppi_controller": "a global route and risk-aware MPPI over the fused map towards /goal_pose",
+    "q500m_base": "the Q500M base driver: the envelope and the watchdog, then the fake (pymunk) or LUCI backend",
+    "field_sim": "the simulated field hospital in place of the chair and its cameras (demo, tests)",
+    "bag_replay": "plays a rosbag2 (mcap or sqlite3) with its recorded timing, as ros2 bag play does",
+}
+
+PREAMBLE = """\
+# lrm_nav — interfaces
+
+What a user, a launch setup, a recorded bag or another ROS 2 node sees of this package: topics, message
+types, QoS, frames and every parameter with its default, unit and meaning. Generated from the code
+(`lrm_nav/executables.py` and each executable's settings class) by `scripts/interfaces_doc`; a test
+fails when this file is out of date.
+
+## Conventions
+
+- Units and axes follow REP 103 (metres, radians, seconds; x forward, y left, z up). Frames follow REP
+  105: `base_link` is the wheelchair's centre between the drive wheels on the ground; `world_frame`
+  (parameter, default `map`) is the one fixed frame in which every grid and pose is expressed. There is
+  no tf2 in this stack: the pose comes from `nav_msgs/Odometry` on `/odom`, whose `header.frame_id` must
+  be `world_frame` (anything else is refused with a log line), and each camera's mount on `base_link` is
+  a parameter (`<ns>.xyz`, `<ns>.rpy`: the camera body frame, x forward, z up; the optical rotation is
+  applied by the nodes).
+- Every layer and the fused map is a `nav_msgs/OccupancyGrid` in `world_frame`: 0..100 is risk (0 safe,
+  100 lethal), -1 unknown (never observed). Live windows are `window_size` metres square at
+  `resolution` (10.0 m at 0.30 m: 34 cells a side) centred on the chair, their origin snapped to a
+  multiple of `resolution` so that windows of different layers line up cell for cell (Nav2's rolling
+  window). The precomputed maps (slope, static) cover `extent` and are latched.
+- Slope tiers (degrees, `tier_bounds` / `tier_risks`): below 5 -> 0; 5 to 8 -> 50; 8 to 20 -> 80; 20 and
+  above -> 100.
+- Fusion (`risk_fusion`, parameter `method`; mu_i = R_i / 100):
+
+  | method | mu_fused |
+  | --- | --- |
+  | `noisy_or` (default) | 1 - prod_i (1 - mu_i) |
+  | `max` | max_i mu_i (the Nav2 layered-costmap default) |
+  | `log_odds` | sigmoid(sum_i logit(m_i)), m_i = mu_i clamped to [`log_odds_eps`, 1 - `log_odds_eps`] |
+  | `none` | 0 everywhere (the risk-unaware baseline) |
+
+  Under every method a cell where the static or dynamic layer is lethal (100) stays 100. Unknown cells
+  count as `unknown_risk`. A live layer older than `stale_timeout` stops the fused map (said once, in the
+  log and on `/diagnostics`) until it is fresh again, so that the controller's watchdog stops the chair;
+  the layers in `required_layers` must have arrived before the first fused map.
+- Control: MPPI's rollout cost is the sum of its critics (`critics`), the paper's being
+  J_k = sum_t mu_fused(x_t, y_t) + `terminal.weight` |p_H - p_goal| + `heading.weight` wrap(theta_goal_bearing
+  - theta_H)^2. The controller sends a zero `Twist` and holds still with no goal, at the goal, when every
+  way is blocked, or when the fused map or the pose is older than `map_timeout` / `odom_timeout`.
+  `q500m_base` clamps every command to the envelope, limits acceleration, ignores NaN or infinite
+  commands, and stops the chair when no command has come for `cmd_timeout`.
+- Cameras: per camera namespace in `cameras`, as the Orbbec and RealSense drivers publish them with depth
+  aligned to colour: `<ns>/color/image_raw` (rgb8 or bgr8), `<ns>/depth/image_raw` (16UC1 millimetres or
+  32FC1 metres; 0, NaN and inf are no return), `<ns>/color/camera_info`, and optionally
+  `<ns>/segmentation/image_raw` (mono8 or mono16 ADE20K class ids, as a simulator's segmentation camera
+  gives them).
+- Parameters come from YAML files in `config/` in the standard `node_name: ros__parameters:` form: each
+  node's own file (`<node>.yaml`; `q500m.yaml` for `q500m_base`), then the shared hardware files
+  `camera_rig.yaml` (the cameras) and `q500m_envelope.yaml` (the chair's envelope), both `/**` sections
+  given after the node's own file so that a `-p name:=value` still wins.
+"""
+
+
+def _value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float) and value != value:
+        return "NaN"
+    return str(value)
+
+
+def _type(param) -> str:
+    return f"{param.item.__name__}[]" if param.kind is tuple else param.kind.__name__
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def executable_section(name: str) -> str:
+    cls = settings_class(name)
+    lines = [f"### `{name}`", "", f"{WHAT[name][0].upper()}{WHAT[name][1:]}.", "",
+             "| topic | type | QoS | direction | when | meaning |", "| --- | --- | --- | --- | --- | --- |"]
+    for topic in TOPICS[name]:
+        direction = "publishes" if topic.direction == "out" else "subscribes"
+        lines.append(f"| `{topic.name}` | `{topic.type}` | {topic.qos} | {direction} | {topic.condition()} | "
+                     f"{_cell(topic.meaning)} |")
+    lines += ["", "| parameter | type | default | unit | meaning |", "| --- | --- | --- | --- | --- |"]
+    for p in parameters(cls):
+        dynamic = " (may change while running)" if p.dynamic and name == "risk_fusion" else ""
+        lines.append(f"| `{p.name}` | {_type(p)} | `{_value(p.default)}` | {p.unit} | {_cell(p.doc)}{dynamic} |")
+        if p.name == "cameras":
+            for mount in parameters(CameraMount):
+                lines.append(f"| `<ns>.{mount.name}` | {_type(mount)} | `{_value(mount.default)}` | {mount.unit} | "
+                             f"{_cell(mount.doc)}, per camera |")
+    return "\n".join(lines)
+
+
+def render() -> str:
+    qos = ["## QoS profiles", "", "| name | profile |", "| --- | --- |"]
+    qos += [f"| {name} | {text} |" for name, text in QOS.items()]
+    sections = [PREAMBLE.rstrip(), "\n".join(qos), "## Executables\n\n`ros2 run lrm_nav <name>` on a ROS 2 "
+                "Jazzy install; the same console script from the Python environment elsewhere. Every parameter "
+                "is read-only once the node runs, but those marked."]
+    sections += [executable_section(name) for name in EXECUTABLES]
+    return "\n\n".join(sections) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="fail if docs/INTERFACES.md is out of date")
+    args = parser.parse_args(argv)
+    text = render()
+    if args.check:
+        if not DOC.is_file() or DOC.read_text() != text:
+            print(f"{DOC} is out of date: run scripts/interfaces_doc", file=sys.stderr)
+            return 1
+        return 0
+    DOC.write_text(text)
+    print(f"wrote {DOC}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
