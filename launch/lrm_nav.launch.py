@@ -2,7 +2,8 @@
 
 The same graph as ``lrm_nav_bringup`` runs from a bringup YAML (``scripts/demo`` writes one under
 out/demo/): field_sim (or the real chair's drivers), the four hazard layers, risk_fusion and
-mppi_controller, each with its params file from the package's config/. World files (DEM, PLY) come as
+mppi_controller, each with its params file from the package's config/; ``rviz:=true`` opens RViz
+with config/lrm_nav.rviz. World files (DEM, PLY) come as
 launch arguments. The missions are sent by ``lrm_nav_bringup`` (or any /goal_pose publisher).
 """
 
@@ -31,6 +32,8 @@ def generate_launch_description():
         DeclareLaunchArgument("map_file", default_value="", description="PLY prior map for static_layer"),
         DeclareLaunchArgument("method", default_value="noisy_or", description="fusion rule"),
         DeclareLaunchArgument("seed", default_value="1", description="field_sim trial seed"),
+        DeclareLaunchArgument("rviz", default_value="false",
+                              description="open RViz with config/lrm_nav.rviz (the layers, the route, the plan)"),
     ]
     nodes = [
         Node(package="lrm_nav", executable="field_sim", name="field_sim", output="screen",
@@ -49,5 +52,7 @@ def generate_launch_description():
              parameters=params("risk_fusion.yaml", method=LaunchConfiguration("method"))),
         Node(package="lrm_nav", executable="mppi_controller", name="mppi_controller", output="screen",
              parameters=params("mppi_controller.yaml", route_method=LaunchConfiguration("method"))),
+        Node(package="rviz2", executable="rviz2", name="rviz2", output="screen",
+             arguments=["-d", os.path.join(config, "lrm_nav.rviz")], condition=IfCondition(LaunchConfiguration("rviz"))),
     ]
     return LaunchDescription(args + nodes)

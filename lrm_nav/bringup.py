@@ -50,6 +50,7 @@ class MissionResult:
     ended: float
     goals_reached: int = 0
     path: list = field(default_factory=list)  # (t, x, y, yaw)
+    goals: list = field(default_factory=list)  # (x, y) of each goal
 
 
 class MissionRunner:
@@ -93,18 +94,28 @@ class MissionRunner:
         msg.pose.orientation.w = 1.0
         self.goal_pub.publish(msg)
 
+    # Seconds between progress lines (distance to the goal) while a mission runs.
+    PROGRESS_PERIOD = 10.0
+
     def run(self, name: str, should_stop, on_progress=print) -> MissionResult:
         mission = self.missions[name]
         goals = [self.point(g) for g in mission["goals"]]
         start = time.monotonic()
         deadline = start + float(mission.get("timeout", 300.0))
-        result = MissionResult(name, False, "", start, start)
+        result = MissionResult(name, False, "", start, start, goals=goals)
         for i, (gx, gy) in enumerate(goals):
             self.status.clear()
             sent_at = 0.0
             on_progress(f"mission {name}: goal {i + 1}/{len(goals)} -> ({gx:.1f}, {gy:.1f})")
+            told_at = time.monotonic()
             while True:
                 now = time.monotonic()
+                if self.pose is not None and now - told_at >= self.PROGRESS_PERIOD:
+                    told_at = now
+                    latest = self.status[-1] if self.status else {}
+                    on_progress(f"mission {name}: goal {i + 1}/{len(goals)}, "
+                                f"{math.hypot(gx - self.pose[1], gy - self.pose[2]):.1f} m to go, {now - start:.0f} s "
+                                f"in ({latest.get('reason', 'no status yet')})")
                 if self.pose is not None and (not result.path or now - result.path[-1][0] >= 0.1):
                     result.path.append(self.pose)
                 if should_stop():

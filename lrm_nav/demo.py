@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -60,6 +61,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     out = Path(args.out) / "demo"
     out.mkdir(parents=True, exist_ok=True)
+    # The bag is written in a folder of its own (rosbag2 will not write into an existing one), then its
+    # demo.mcap and metadata.yaml move up: out/demo/demo.mcap, and out/demo is a bag folder too.
+    recording = out / ".recording"
+    shutil.rmtree(recording, ignore_errors=True)
+    recording.mkdir()
     world = generate_world(args.seed, args.rho, load_layout())
     files = write_world(world, out / "world")
     resolution = load_stack().fusion.fusion.window.resolution
@@ -70,12 +76,20 @@ def main(argv=None) -> int:
     site = GridGeometry.covering(*site_extent(world, resolution), resolution)
     recorders = []
 
+    cameras = load_stack().terrain.camera.rig.cameras
+
     def recorder(node):
-        recorders.append(MissionRecorder(node, site))
+        recorders.append(MissionRecorder(node, site, world.wall_boxes(), recording / "demo", cameras))
         return recorders[-1]
 
     start = time.monotonic()
     code, results = run(spec_path, log_dir=out / "logs", quiet=args.quiet, recorder_factory=recorder)
+    for rec in recorders:
+        rec.close()
+    for name in ("demo.mcap", "metadata.yaml"):
+        if (recording / "demo" / name).exists():
+            (recording / "demo" / name).replace(out / name)
+    shutil.rmtree(recording, ignore_errors=True)
     rows = recorders[0].rows if recorders else []
     images = recorders[0].write(out) if recorders else []
     header = "| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions |"
@@ -87,7 +101,8 @@ def main(argv=None) -> int:
     (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}\n\n{table}\n")
     (out / "summary.json").write_text(json.dumps(rows, indent=2))
     print(table)
-    print(f"demo: {len(results)} mission(s) in {time.monotonic() - start:.0f} s; wrote {', '.join(images)} and "
+    print(f"demo: {len(results)} mission(s) in {time.monotonic() - start:.0f} s; wrote {', '.join(images)}, "
+          f"{out / 'demo.mcap'} and "
           f"{out / 'summary.md'}", flush=True)
     return code
 

@@ -8,7 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from lrm_nav.core.settings import CameraMount, describe, parameters
+from lrm_nav.core.settings import CameraMount, parameters
 from lrm_nav.executables import EXECUTABLES, QOS, TOPICS, settings_class
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "INTERFACES.md"

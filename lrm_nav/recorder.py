@@ -1,29 +1,60 @@
-"""What the demo records of each mission over DDS: the layers as mosaics on the site's grid, the driven
-path, and the measures of the summary table (path length, time, least clearance, peak fused risk on the
-path, collisions, reached)."""
+"""What the demo records of its missions over DDS: a rosbag2 (``demo.mcap``) of the layers, the fused map,
+the route, the MPPI plan, the pose, the commands, the mission status and the cameras at a reduced rate;
+per mission the layers as mosaics on the site's grid with the driven path (a PNG), and the measures of
+the summary table (path length, time, least clearance, peak fused risk on the path, collisions)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from lrm_nav.core.grid import GridGeometry, resample
-from lrm_nav.viz import panel, risk_tile, write_png
 
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
+CAMERA_EVERY = 5  # one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
+UNKNOWN_COLOUR = "#c9d3e6"  # a pale blue
+
+
+def bag_topics(cameras) -> dict:
+    """{topic: Recorded} of what demo.mcap holds, each subscribed with the QoS its publisher offers."""
+    from geometry_msgs.msg import PoseStamped, Twist
+    from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMsg
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from sensor_msgs.msg import CameraInfo, Image
+    from std_msgs.msg import String
+
+    from lrm_nav.io.bags import Recorded
+    from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
+
+    topics = {f"/lrm/risk/{name}": Recorded(OccupancyGrid, LATCHED_QOS if name in ("slope", "static") else LIVE_QOS)
+              for name in LAYERS}
+    topics.update({"/lrm/route": Recorded(PathMsg, LIVE_QOS), "/lrm/mppi/plan": Recorded(PathMsg, LIVE_QOS),
+                   "/odom": Recorded(Odometry, LIVE_QOS), "/cmd_vel": Recorded(Twist, LIVE_QOS),
+                   "/lrm/mission/status": Recorded(String, LIVE_QOS),
+                   "/goal_pose": Recorded(PoseStamped, QoSProfile(depth=10))})
+    for ns in cameras:
+        base = "/" + ns.strip("/")
+        topics.update({f"{base}/color/image_raw": Recorded(Image, qos_profile_sensor_data, CAMERA_EVERY),
+                       f"{base}/depth/image_raw": Recorded(Image, qos_profile_sensor_data, CAMERA_EVERY),
+                       f"{base}/color/camera_info": Recorded(CameraInfo, qos_profile_sensor_data, CAMERA_EVERY)})
+    return topics
 
 
 class MissionRecorder:
-    """Subscribes to the layers, the pose and the sim's ground truth; ``begin``/``end`` bracket a mission."""
+    """Subscribes to the layers, the pose and the sim's ground truth, and records the bag; ``begin``/``end``
+    bracket a mission. ``walls``: the tents' wall boxes (xmin, xmax, ymin, ymax), drawn on the pictures."""
 
-    def __init__(self, node, site: GridGeometry):
+    def __init__(self, node, site: GridGeometry, walls, bag_path=None, cameras=()):
         from nav_msgs.msg import OccupancyGrid, Odometry
         from std_msgs.msg import Float32, Int32
 
+        from lrm_nav.io.bags import TopicRecorder
         from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
 
         self.site = site
+        self.walls = list(walls)
         self.mosaic = {name: np.full(site.shape, np.nan, dtype=np.float32) for name in LAYERS}
         self.contacts = 0
         self.clearance = math.inf
@@ -31,6 +62,7 @@ class MissionRecorder:
         self.fused_at_chair = 0.0
         self.rows: list = []
         self.images: list = []
+        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras)) if bag_path else None
         for name in LAYERS:
             qos = LATCHED_QOS if name in ("slope", "static") else LIVE_QOS
             node.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", lambda m, n=name: self._on_grid(n, m), qos)
@@ -73,22 +105,51 @@ class MissionRecorder:
             "path_m": round(length, 2), "min_clearance_m": round(self.clearance, 2) if math.isfinite(self.clearance) else None,
             "peak_fused_risk": round(self.fused_at_chair, 2), "collisions": self.contacts - self._contacts0,
             "reason": result.reason})
-        self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path))
+        self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
+
+    def close(self) -> None:
+        if self.bag is not None:
+            self.bag.close()
 
     def write(self, folder) -> list:
-        """One PNG per mission (the four layers and the fused map, the path drawn on each); their paths."""
-        import cv2
+        """One PNG per mission: a panel per layer and the fused map, in metres, with a colour bar, unknown
+        cells apart from risk 0, the tents, the driven path, its start and its goals. Returns their paths."""
+        return [str(mission_picture(Path(folder) / f"{name}.png", name, mosaic, self.site, self.walls, path, goals))
+                for name, mosaic, path, goals in self.images]
 
-        written = []
-        for name, mosaic, path in self.images:
-            cell = max(2, int(round(600 / max(self.site.width, 1))))
-            tiles = []
-            for layer in LAYERS:
-                tile = risk_tile(mosaic[layer], f"{name}: {layer}", cell_px=cell)
-                if len(path) > 1:
-                    col, row = self.site.world_to_grid(path[:, 0], path[:, 1])
-                    pts = np.stack([col * cell, (self.site.height - row) * cell + 28], axis=1).astype(np.int32)
-                    cv2.polylines(tile, [pts], False, (255, 0, 0), 2, cv2.LINE_AA)
-                tiles.append(tile)
-            written.append(str(write_png(f"{folder}/{name}.png", panel(tiles, columns=3))))
-        return written
+
+def mission_picture(path: Path, name: str, mosaic: dict, site: GridGeometry, walls, driven, goals) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch, Rectangle
+
+    extent = (site.origin_x, site.origin_x + site.width * site.resolution,
+              site.origin_y, site.origin_y + site.height * site.resolution)
+    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad=UNKNOWN_COLOUR)  # unknown: unlike any risk
+    fig, axes = plt.subplots(2, 3, figsize=(16.0, 8.4), layout="constrained")
+    for ax, layer in zip(axes.flat, LAYERS):
+        image = ax.imshow(np.ma.masked_invalid(mosaic[layer]), origin="lower", extent=extent, cmap=cmap, vmin=0,
+                          vmax=100, interpolation="nearest")
+        for xmin, xmax, ymin, ymax in walls:
+            ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, facecolor="black", edgecolor="none"))
+        if len(driven) > 1:
+            ax.plot(driven[:, 0], driven[:, 1], color="#1f3fff", lw=1.8, label="driven path")
+            ax.plot(*driven[0], "o", color="#1f3fff", ms=7, mec="white", label="start")
+        for i, (gx, gy) in enumerate(goals):
+            ax.plot(gx, gy, "*", color="#ff00c8", ms=13, mec="black", label="goal" if i == 0 else None)
+        ax.set_title(f"{layer}" + (" (what the controller plans over)" if layer == "fused" else " layer"))
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_aspect("equal")
+    legend = axes.flat[-1]
+    legend.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    handles += [Patch(facecolor=UNKNOWN_COLOUR, label="unknown (never seen)"), Patch(facecolor="black", label="tent walls")]
+    legend.legend(handles=handles, loc="center", fontsize=11, title=f"mission: {name}")
+    fig.colorbar(image, ax=list(axes.flat[:5]), shrink=0.7, label="risk (0 safe, 100 lethal)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path

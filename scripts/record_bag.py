@@ -22,7 +22,9 @@ def main(argv=None) -> int:
 
     from lrm_nav.bringup import run
     from lrm_nav.demo import bringup_spec
-    from lrm_nav.io.bags import TopicRecorder
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+    from lrm_nav.io.bags import Recorded, TopicRecorder
     from lrm_nav.io.config import load_stack
     from lrm_nav.io.paths import config_path
     from lrm_nav.sim.world import generate_world
@@ -52,10 +54,13 @@ def main(argv=None) -> int:
     spec["missions_file"] = str(work / "missions.yaml")
     spec_path = work / "bringup.yaml"
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
-    topics = {"/odom": Odometry, "/goal_pose": PoseStamped}
+    sensor = qos_profile_sensor_data
+    topics = {"/odom": Recorded(Odometry, sensor), "/goal_pose": Recorded(PoseStamped, QoSProfile(depth=10))}
     for ns in stack.terrain.camera.rig.cameras:
-        topics.update({f"/{ns}/color/image_raw": Image, f"/{ns}/depth/image_raw": Image,
-                       f"/{ns}/segmentation/image_raw": Image, f"/{ns}/color/camera_info": CameraInfo})
+        topics.update({f"/{ns}/color/image_raw": Recorded(Image, sensor),
+                       f"/{ns}/depth/image_raw": Recorded(Image, sensor),
+                       f"/{ns}/segmentation/image_raw": Recorded(Image, sensor),
+                       f"/{ns}/color/camera_info": Recorded(CameraInfo, sensor)})
     recorders = []
 
     class Recording:

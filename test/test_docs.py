@@ -19,3 +19,20 @@ def test_interfaces_doc_lists_every_parameter_and_topic_of_every_executable():
             assert f"| `{p.name}` |" in section, (name, p.name)
         for topic in TOPICS[name]:
             assert f"| `{topic.name}` | `{topic.type}` |" in section, (name, topic.name)
+
+
+def test_the_rviz_config_shows_every_layer_the_route_the_plan_and_the_goal():
+    import yaml
+
+    from lrm_nav.io.paths import config_path
+
+    displays = yaml.safe_load(config_path("lrm_nav.rviz").read_text())["Visualization Manager"]["Displays"]
+    topics = {d["Topic"]["Value"]: d for d in displays if "Topic" in d}
+    for layer in ("slope", "terrain", "static", "dynamic", "fused"):
+        display = topics[f"/lrm/risk/{layer}"]
+        assert display["Class"] == "rviz_default_plugins/Map" and display["Color Scheme"] == "costmap"
+        latched = layer in ("slope", "static")
+        assert display["Topic"]["Durability Policy"] == ("Transient Local" if latched else "Volatile")
+    assert topics["/lrm/route"]["Class"] == topics["/lrm/mppi/plan"]["Class"] == "rviz_default_plugins/Path"
+    assert topics["/goal_pose"]["Class"] == "rviz_default_plugins/Pose"
+    assert topics["/odom"]["Topic"]["Reliability Policy"] == "Best Effort"  # matches the sensor-data /odom

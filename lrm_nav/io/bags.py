@@ -78,6 +78,20 @@ def read_messages(reader, topics=()):
         raise BagError(f"bag is damaged or truncated: {err}") from None
 
 
+def _bag_qos(profile):
+    """A rclpy QoSProfile as rosbags' offered QoS (what ``ros2 bag play`` republishes with)."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    zero = QosTime(0, 0)
+    reliability = (QosReliability.RELIABLE if profile.reliability == ReliabilityPolicy.RELIABLE
+                   else QosReliability.BEST_EFFORT)
+    durability = (QosDurability.TRANSIENT_LOCAL if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  else QosDurability.VOLATILE)
+    return Qos(QosHistory.KEEP_LAST, int(profile.depth), reliability, durability, zero, zero,
+               QosLiveliness.AUTOMATIC, zero, False)
+
+
 class BagWriter:
     """Writes rclpy messages to a new rosbag2 (mcap by default), one connection per topic."""
 
@@ -93,36 +107,54 @@ class BagWriter:
         self._writer.open()
         self._connections: dict = {}
 
-    def write(self, topic: str, msg, timestamp_ns: int) -> None:
+    def write(self, topic: str, msg, timestamp_ns: int, qos=None) -> None:
+        """Write ``msg`` on ``topic``; ``qos`` (a rclpy QoSProfile) is recorded as the topic's offered QoS
+        with its first message (a latched map is then replayed latched)."""
         from rclpy.serialization import serialize_message
 
         if topic not in self._connections:
             module, name = type(msg).__module__.split(".")[0], type(msg).__name__
+            offered = [_bag_qos(qos)] if qos is not None else []
             self._connections[topic] = self._writer.add_connection(topic, f"{module}/msg/{name}",
-                                                                   typestore=self._typestore)
+                                                                   typestore=self._typestore,
+                                                                   offered_qos_profiles=offered)
         self._writer.write(self._connections[topic], int(timestamp_ns), serialize_message(msg))
 
     def close(self) -> None:
         self._writer.close()
 
 
+@dataclass(frozen=True)
+class Recorded:
+    """A topic to record: its message type, the QoS to subscribe with, and every how many messages to keep
+    (1: all; a camera at 5 Hz with 5 keeps one a second)."""
+
+    msg_type: object
+    qos: object
+    every: int = 1
+
+
 class TopicRecorder:
-    """Records ``topics`` ({name: rclpy message class}) heard by ``node`` into a BagWriter, stamped on arrival."""
+    """Records ``topics`` ({name: Recorded}) heard by ``node`` into a BagWriter, stamped on arrival."""
 
     def __init__(self, node, path, topics: dict, storage: str = "mcap"):
-        from rclpy.qos import qos_profile_sensor_data
+        import threading
 
         self.writer = BagWriter(path, storage)
         self.counts = dict.fromkeys(topics, 0)
+        self._seen = dict.fromkeys(topics, 0)
         self._node = node
-        self._lock = __import__("threading").Lock()
-        for topic, msg_type in topics.items():
-            node.create_subscription(msg_type, topic, lambda m, t=topic: self._on(t, m), qos_profile_sensor_data)
+        self._lock = threading.Lock()
+        self._topics = topics
+        for topic, spec in topics.items():
+            node.create_subscription(spec.msg_type, topic, lambda m, t=topic: self._on(t, m), spec.qos)
 
     def _on(self, topic, msg) -> None:
         with self._lock:
-            if self.writer is not None:
-                self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds)
+            spec = self._topics[topic]
+            self._seen[topic] += 1
+            if self.writer is not None and (self._seen[topic] - 1) % spec.every == 0:
+                self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds, spec.qos)
                 self.counts[topic] += 1
 
     def close(self) -> None:

@@ -102,12 +102,33 @@ class StatusReporter:
         self._pub.publish(msg)
 
 
-def run_node(node_factory, args=None) -> int:
+def help_text(executable: str, settings_cls) -> str:
+    """What ``<executable> --help`` prints: how to give it parameters, and each parameter of its settings."""
+    from lrm_nav.core.settings import describe, parameters
+
+    lines = [f"usage: {executable} [--ros-args --params-file FILE ... -p NAME:=VALUE ...]", "",
+             "parameters (default) [unit]; topics and more: docs/INTERFACES.md"]
+    for p in parameters(settings_cls):
+        default = list(p.default) if isinstance(p.default, tuple) else p.default
+        lines.append(f"  {p.name} ({default}): {describe(p)}")
+    return "\n".join(lines)
+
+
+def run_node(node_factory, args=None, settings_cls=None) -> int:
     """``main()`` of every executable: init, spin until Ctrl-C or shutdown, clean up; exit code 0/1.
 
     A node that cannot start (missing file, bad parameter) raises a
-    ``NodeStartupError``: one clear log line, exit code 1, no traceback.
+    ``NodeStartupError``: one clear log line, exit code 1, no traceback. ``--help`` (before any
+    ``--ros-args``) prints the executable's parameters.
     """
+    import os
+    import sys
+
+    argv = sys.argv if args is None else args
+    own = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if settings_cls is not None and ("--help" in own or "-h" in own):
+        print(help_text(os.path.basename(argv[0]), settings_cls))
+        return 0
     rclpy.init(args=args)
     node = None
     code = 0

@@ -77,7 +77,7 @@ class BagReplayNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(BagReplayNode, args))
+    sys.exit(run_node(BagReplayNode, args, BagReplaySettings))
 
 
 if __name__ == "__main__":

@@ -61,7 +61,7 @@ class DynamicLayerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(DynamicLayerNode, args))
+    sys.exit(run_node(DynamicLayerNode, args, DynamicLayerSettings))
 
 
 if __name__ == "__main__":

@@ -111,7 +111,7 @@ class FieldSimNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(FieldSimNode, args))
+    sys.exit(run_node(FieldSimNode, args, FieldSimSettings))
 
 
 if __name__ == "__main__":

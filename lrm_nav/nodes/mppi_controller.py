@@ -181,7 +181,7 @@ class MPPIControllerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(MPPIControllerNode, args))
+    sys.exit(run_node(MPPIControllerNode, args, MPPIControllerSettings))
 
 
 if __name__ == "__main__":

@@ -80,7 +80,7 @@ class Q500MBaseNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(Q500MBaseNode, args))
+    sys.exit(run_node(Q500MBaseNode, args, Q500MBaseSettings))
 
 
 if __name__ == "__main__":

@@ -102,7 +102,7 @@ class RiskFusionNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(RiskFusionNode, args))
+    sys.exit(run_node(RiskFusionNode, args, RiskFusionSettings))
 
 
 if __name__ == "__main__":

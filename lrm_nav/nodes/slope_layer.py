@@ -48,7 +48,7 @@ class SlopeLayerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(SlopeLayerNode, args))
+    sys.exit(run_node(SlopeLayerNode, args, SlopeLayerSettings))
 
 
 if __name__ == "__main__":

@@ -73,7 +73,7 @@ class StaticLayerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(StaticLayerNode, args))
+    sys.exit(run_node(StaticLayerNode, args, StaticLayerSettings))
 
 
 if __name__ == "__main__":

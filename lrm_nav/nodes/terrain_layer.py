@@ -81,7 +81,7 @@ class TerrainLayerNode(Node):
 
 
 def main(args=None):
-    sys.exit(run_node(TerrainLayerNode, args))
+    sys.exit(run_node(TerrainLayerNode, args, TerrainLayerSettings))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import os
 import sys
 import time
@@ -18,6 +17,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from lrm_nav.study.runner import METHODS, StudySettings, load_study, run_trial
 from lrm_nav.study.trials import make_trials
@@ -80,43 +80,51 @@ def _mean_std(values) -> str:
     return f"{values.mean():.2f} ± {values.std():.2f}"
 
 
+# Table I's metrics: (name, per-run values of a method's runs at one density, whether it is a rate in %).
+METRICS = (
+    ("SPL", lambda runs: [r["spl"] for r in runs], False),
+    ("Obstacle clearance (m)", lambda runs: [r["clearance_m"] for r in runs], False),
+    ("Collision Rate (%)", lambda runs: [100.0 * r["collided"] for r in runs], True),
+    ("Collisions", lambda runs: [r["collisions"] for r in runs if r["collided"]], False),
+    ("High-Risk Zone Entry Rate (%)", lambda runs: [100.0 * r["high_risk_entry"] for r in runs], True),
+    ("Conditional Peak Risk", lambda runs: [r["peak_risk"] for r in runs if r["high_risk_entry"]], False),
+)
+
+
+def _runs(rows, method, rho) -> list[dict]:
+    return [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
+
+
 def summarise(rows: list[dict], densities, methods) -> tuple[list[list[str]], dict]:
     """Table I: per metric and density, one cell per method; and the numbers behind it."""
     order = _table_order(methods)
     table, numbers = [], {}
-    metrics = [
-        ("SPL", lambda r: [x["spl"] for x in r]),
-        ("Obstacle clearance (m)", lambda r: [x["clearance_m"] for x in r]),
-        ("Collision Rate (%)", None),
-        ("Collisions", lambda r: [x["collisions"] for x in r if x["collided"]]),
-        ("High-Risk Zone Entry Rate (%)", None),
-        ("Conditional Peak Risk", lambda r: [x["peak_risk"] for x in r if x["high_risk_entry"]]),
-    ]
-    for name, values in metrics:
+    for name, values, rate in METRICS:
         for rho in densities:
             line = [name, f"{rho:g}"]
             for method in order:
-                runs = [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
-                if name == "Collision Rate (%)":
-                    v = 100.0 * np.mean([r["collided"] for r in runs]) if runs else float("nan")
-                    cell = f"{v:.1f}"
-                elif name == "High-Risk Zone Entry Rate (%)":
-                    v = 100.0 * np.mean([r["high_risk_entry"] for r in runs]) if runs else float("nan")
-                    cell = f"{v:.1f}"
-                else:
-                    vals = values(runs)
-                    v = float(np.mean(vals)) if len(vals) else float("nan")
-                    cell = _mean_std(vals)
+                vals = values(_runs(rows, method, rho))
+                v = float(np.mean(vals)) if len(vals) else float("nan")
                 numbers[(name, rho, method)] = v
-                line.append(cell)
+                line.append(f"{v:.1f}" if rate else _mean_std(vals))
             table.append(line)
     return table, numbers
+
+
+def bootstrap_interval(values, resamples=2000, bootstrap_seed=0) -> tuple[float, float]:
+    """95% bootstrap interval of the mean of ``values`` (NaN, NaN when there are none)."""
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return float("nan"), float("nan")
+    boots = np.random.default_rng(bootstrap_seed).choice(values, size=(resamples, values.size),
+                                                         replace=True).mean(axis=1)
+    lo, hi = np.percentile(boots, [2.5, 97.5])
+    return float(lo), float(hi)
 
 
 def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples=2000, bootstrap_seed=0) -> list[list[str]]:
     """Per density and method: mean per-run difference (reference - method) of SPL, clearance, collisions
     and peak risk over the same trials, with a 95% bootstrap confidence interval."""
-    rng = np.random.default_rng(bootstrap_seed)
     out = []
     by_key = {(r["method"], r["rho"], r["index"]): r for r in rows}
     for rho in densities:
@@ -131,10 +139,8 @@ def paired(rows: list[dict], densities, methods, reference="noisy_or", resamples
                 if not diffs:
                     line.append("—")
                     continue
-                diffs = np.asarray(diffs, dtype=float)
-                boots = rng.choice(diffs, size=(resamples, diffs.size), replace=True).mean(axis=1)
-                lo, hi = np.percentile(boots, [2.5, 97.5])
-                line.append(f"{diffs.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
+                lo, hi = bootstrap_interval(diffs, resamples, bootstrap_seed)
+                line.append(f"{np.mean(diffs):+.3f} [{lo:+.3f}, {hi:+.3f}]")
             out.append(line)
     return out
 
@@ -170,25 +176,30 @@ def write_tables(out: Path, rows, densities, methods) -> None:
 
 
 def write_plots(out: Path, rows, densities, methods) -> None:
+    """``metrics.png``: each metric by density and method, the mean with its 95% bootstrap interval."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    _, numbers = summarise(rows, densities, methods)
     order = _table_order(methods)
-    names = sorted({k[0] for k in numbers})
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7))
-    for ax, name in zip(axes.flat, names):
-        width = 0.8 / max(len(order), 1)
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5))
+    width = 0.8 / max(len(order), 1)
+    for ax, (name, values, _) in zip(axes.flat, METRICS):
         for j, method in enumerate(order):
-            ax.bar(np.arange(len(densities)) + j * width, [numbers[(name, rho, method)] for rho in densities],
-                   width, label=LABELS.get(method, method))
+            samples = [values(_runs(rows, method, rho)) for rho in densities]
+            means = np.array([np.mean(v) if len(v) else np.nan for v in samples])
+            intervals = np.array([bootstrap_interval(v) for v in samples]).reshape(-1, 2)
+            errors = np.abs(np.stack([means - intervals[:, 0], intervals[:, 1] - means]))
+            ax.bar(np.arange(len(densities)) + j * width, means, width, yerr=np.nan_to_num(errors), capsize=3,
+                   label=LABELS.get(method, method))
         ax.set_xticks(np.arange(len(densities)) + width * (len(order) - 1) / 2)
         ax.set_xticklabels([f"rho {rho:g}" for rho in densities])
         ax.set_title(name)
-    axes.flat[0].legend()
-    fig.tight_layout()
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(order))
+    fig.suptitle("Mean per run, 95% bootstrap interval of the mean (no bar: no run to average)")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(out / "metrics.png", dpi=90)
     plt.close(fig)
 
@@ -234,16 +245,6 @@ def write_path_plots(out: Path, trials, methods, study: StudySettings) -> Path |
     return path
 
 
-def progress(done: int, total: int, start: float) -> None:
-    elapsed = time.monotonic() - start
-    rate = done / elapsed if elapsed > 0 else 0.0
-    left = (total - done) / rate if rate > 0 else float("inf")
-    bar = "#" * int(30 * done / max(total, 1))
-    eta = f"{left / 60:.1f} min" if math.isfinite(left) else "?"
-    sys.stderr.write(f"\r[{bar:<30}] {done}/{total} runs, {rate * 60:.1f} runs/min, {eta} left ")
-    sys.stderr.flush()
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", help="the study's settings (default: the package's config/montecarlo.yaml)")
@@ -284,14 +285,18 @@ def main(argv=None) -> int:
         writer = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
         if new_file:
             writer.writeheader()
+        bar = tqdm(total=len(jobs), unit="run", desc="study", dynamic_ncols=True, file=sys.stderr)
+        failures = 0
         with get_context("spawn").Pool(max(1, args.workers)) as pool:
             # A worker takes all methods of a trial at once, and builds the trial's world only once.
             chunk = max(1, len(args.methods))
-            for i, record in enumerate(pool.imap_unordered(_job, jobs, chunksize=chunk), start=1):
+            for record in pool.imap_unordered(_job, jobs, chunksize=chunk):
                 writer.writerow(record)
                 f.flush()  # an interrupted study loses nothing
-                progress(i, len(jobs), start)
-    sys.stderr.write("\n")
+                failures += not record["success"]
+                bar.set_postfix(failed=failures)
+                bar.update()
+        bar.close()
     rows = [r for r in read_runs(csv_path) if r["method"] in args.methods and r["rho"] in args.densities]
     write_tables(out, rows, args.densities, args.methods)
     write_plots(out, rows, args.densities, args.methods)

@@ -1,5 +1,7 @@
 """The demo's graph (field_sim, the four layers, risk_fusion, mppi_controller) over DDS, a short mission."""
 
+from pathlib import Path
+
 import yaml
 
 from lrm_nav.bringup import run
@@ -20,9 +22,35 @@ def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain,
     spec["missions_file"] = str(tmp_path / "missions.yaml")
     path = tmp_path / "bringup.yaml"
     path.write_text(yaml.safe_dump(spec))
-    code, results = run(path, log_dir=tmp_path / "logs", quiet=True)
+    from lrm_nav.core.grid import GridGeometry
+    from lrm_nav.recorder import MissionRecorder
+    from lrm_nav.world_files import site_extent
+
+    site = GridGeometry.covering(*site_extent(world, 0.3), 0.3)
+    recorders = []
+
+    def recorder(node):
+        recorders.append(MissionRecorder(node, site, world.wall_boxes(), tmp_path / "bag", ["cam_left", "cam_right"]))
+        return recorders[-1]
+
+    code, results = run(path, log_dir=tmp_path / "logs", quiet=True, recorder_factory=recorder)
+    recorders[0].close()
     logs = "\n".join(p.read_text()[-2000:] for p in (tmp_path / "logs").glob("*.log"))
     assert code == 0, logs
     assert len(results) == 1 and results[0].reached and results[0].goals_reached == 2
     end = results[0].path[-1]
     assert abs(end[1] - -22.0) < 0.5 and abs(end[2] - -4.0) < 0.5
+    # What the demo records: a bag a reader opens with every topic it names, and a picture per mission.
+    from lrm_nav.io.bags import open_bag
+
+    reader = open_bag(tmp_path / "bag")
+    counts = {c.topic: c.msgcount for c in reader.connections}
+    reader.close()
+    for topic in ("/lrm/risk/slope", "/lrm/risk/static", "/lrm/risk/terrain", "/lrm/risk/dynamic", "/lrm/risk/fused",
+                  "/lrm/route", "/lrm/mppi/plan", "/odom", "/cmd_vel", "/lrm/mission/status",
+                  "/cam_left/depth/image_raw", "/cam_right/color/image_raw"):
+        assert counts.get(topic, 0) > 0, (topic, counts)
+    assert counts["/lrm/risk/slope"] == 1  # latched, once
+    assert counts["/cam_left/depth/image_raw"] < counts["/lrm/risk/fused"] / 5  # cameras at a reduced rate
+    images = recorders[0].write(tmp_path / "pictures")
+    assert len(images) == 1 and Path(images[0]).stat().st_size > 20_000
