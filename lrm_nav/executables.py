@@ -71,6 +71,8 @@ def topics_of(executable: str, values: dict) -> list[tuple[str, Topic]]:
             continue
         if topic.name.startswith("<ns>"):
             out += [("/" + ns.strip("/") + topic.name[4:], topic) for ns in values["cameras"]]
+        elif topic.name.startswith("/<node>"):
+            out.append((f"/{executable}" + topic.name[len("/<node>"):], topic))
         elif topic.name.startswith("<"):
             out.append((values[topic.name.strip("<>")], topic))
         else:
@@ -78,9 +80,12 @@ def topics_of(executable: str, values: dict) -> list[tuple[str, Topic]]:
     return out
 
 
-def _diagnostics() -> Topic:
-    return Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "default", "out",
-                 "one status per input and output, on every change and at 1 Hz")
+def _diagnostics() -> list[Topic]:
+    """What every node publishes: its statuses, and (a managed node) its lifecycle transitions."""
+    return [Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "default", "out",
+                  "one status per input and output, on every change and at 1 Hz"),
+            Topic("/<node>/transition_event", "lifecycle_msgs/msg/TransitionEvent", "default", "out",
+                  "each lifecycle transition (rclpy.lifecycle)")]
 
 
 _ODOM_IN = Topic("/odom", "nav_msgs/msg/Odometry", "sensor_data", "in", "the chair's pose (frame world_frame)")
@@ -93,13 +98,13 @@ _CAMERA_IN = [
 TOPICS = {
     "slope_layer": [
         Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "out", "slope tiers over extent, once"),
-        _diagnostics()],
+        *_diagnostics()],
     "static_layer": [
         Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "out",
               "static obstacles and keep-outs over extent; again on each new cloud"),
         Topic("<cloud_topic>", "sensor_msgs/msg/PointCloud2", "default", "in",
               "a prior-map cloud in world_frame (reliable, keep last 1)", when=("cloud_topic", None)),
-        _diagnostics()],
+        *_diagnostics()],
     "terrain_layer": [
         *_CAMERA_IN,
         Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in",
@@ -109,14 +114,14 @@ TOPICS = {
         _ODOM_IN,
         Topic("/lrm/risk/terrain", "nav_msgs/msg/OccupancyGrid", "live", "out",
               "semantic traversability, the live window around the chair"),
-        _diagnostics()],
+        *_diagnostics()],
     "dynamic_layer": [
         *_CAMERA_IN, _ODOM_IN,
         Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "in",
               "returns near its obstacles are not moving hazards"),
         Topic("/lrm/risk/dynamic", "nav_msgs/msg/OccupancyGrid", "live", "out",
               "moving hazards, the live window around the chair"),
-        _diagnostics()],
+        *_diagnostics()],
     "risk_fusion": [
         Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "in", "the slope layer"),
         Topic("/lrm/risk/static", "nav_msgs/msg/OccupancyGrid", "latched", "in", "the static layer"),
@@ -125,7 +130,7 @@ TOPICS = {
         _ODOM_IN,
         Topic("/lrm/risk/fused", "nav_msgs/msg/OccupancyGrid", "live", "out",
               "round(100 mu_fused) on the window around the chair; withheld while a layer is missing or stale"),
-        _diagnostics()],
+        *_diagnostics()],
     "mppi_controller": [
         Topic("/lrm/risk/fused", "nav_msgs/msg/OccupancyGrid", "live", "in", "the fused map MPPI plans over"),
         Topic("/lrm/risk/slope", "nav_msgs/msg/OccupancyGrid", "latched", "in", "for the global route"),
@@ -140,7 +145,7 @@ TOPICS = {
         Topic("/lrm/route", "nav_msgs/msg/Path", "live", "out", "the global route MPPI tracks"),
         Topic("/lrm/mission/status", "std_msgs/msg/String", "live", "out",
               "JSON: mission, goal, state (active, reached, aborted), reason; on change and at 1 Hz"),
-        _diagnostics()],
+        *_diagnostics()],
     "q500m_base": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands, clamped to the envelope",
               when=("use_stamped_cmd_vel", False)),
@@ -150,7 +155,7 @@ TOPICS = {
               when=("backend", "fake")),
         Topic("/luci/remote_joystick", "luci_messages/msg/LuciJoystick", "default", "out",
               "LUCI joystick commands", when=("backend", "luci")),
-        _diagnostics()],
+        *_diagnostics()],
     "field_sim": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands to the simulated chair"),
         Topic("/odom", "nav_msgs/msg/Odometry", "live", "out", "the simulated chair's pose at odom_rate"),
@@ -162,9 +167,9 @@ TOPICS = {
         Topic("/lrm/sim/contacts", "std_msgs/msg/Int32", "live", "out", "ground truth: contact events so far"),
         Topic("/lrm/sim/clearance", "std_msgs/msg/Float32", "live", "out",
               "ground truth: least distance from the chair's outline to a wall or person (m)"),
-        _diagnostics()],
+        *_diagnostics()],
     "bag_replay": [
         Topic("<every topic of the bag>", "<its type>", "default", "out", "the bag's messages at their timing"),
         Topic("/clock", "rosgraph_msgs/msg/Clock", "default", "out", "the bag's time", when=("clock", True)),
-        _diagnostics()],
+        *_diagnostics()],
 }

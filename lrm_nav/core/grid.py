@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.settings import nested, setting
 
 # Lets 10.0 / 0.30 count as 34 cells, not 35 from float noise (33.333...).
@@ -132,6 +133,7 @@ class GridGeometry:
 
     def cell_centers(self):
         """World (x, y) of every cell centre, each an array of shape (height, width)."""
+        check_allocation(self.width * self.height, "the cell centres of a grid")
         rows, cols = np.mgrid[0 : self.height, 0 : self.width]
         return self.cell_to_world(cols, rows)
 
@@ -177,6 +179,7 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
     """
     if data.shape != src.shape:
         raise ValueError(f"data shape {data.shape} does not match the grid geometry {src.shape}")
+    check_allocation(dst.width * dst.height, "a resampled grid")
     if src.same_lattice(dst):
         return np.array(data, dtype=np.float32, copy=True)
     shift = _cell_shift(src, dst)
@@ -190,6 +193,8 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
             out[r0:r1, c0:c1] = data[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
         return out
     k = max(1, int(math.ceil(dst.resolution / src.resolution - 1e-6)))
+    # Each destination cell takes k x k samples: a source far finer than the destination costs k squared.
+    check_allocation(dst.width * dst.height * k * k, f"resampling a {src.resolution:g} m grid onto {dst.resolution:g} m")
     # Sub-sample offsets inside a destination cell, in cells: (i + 0.5) / k - 0.5 around the centre.
     offsets = (np.arange(k) + 0.5) / k - 0.5
     rows, cols = np.mgrid[0 : dst.height, 0 : dst.width]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from lrm_nav.core.bounds import InputBounds
 from lrm_nav.core.fused_map import FusionSettings
 from lrm_nav.core.grid import FrameSettings, WindowSettings
 from lrm_nav.core.layers.dynamic import DynamicSettings
@@ -19,6 +20,13 @@ from lrm_nav.core.settings import CameraRig, nested, setting
 
 LABEL_SOURCES = ("segformer", "topic")
 BACKENDS = ("fake", "luci")
+
+
+@dataclass(frozen=True)
+class LifecycleSettings:
+    """Every node is a managed node (rclpy.lifecycle)."""
+
+    autostart: bool = setting(True, "configure and activate at start; false: wait for <node>/change_state")
 
 
 @dataclass(frozen=True)
@@ -35,6 +43,7 @@ class MapExtent:
 
 @dataclass(frozen=True)
 class SlopeLayerSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
     window: WindowSettings = nested(WindowSettings)
     dem_file: str = setting("", "GeoTIFF DEM in any CRS: projected (metres) or geographic (FABDEM, SRTM)")
     dem_origin: tuple[float, ...] = setting((float("nan"), float("nan")),
@@ -51,6 +60,8 @@ class SlopeLayerSettings:
 
 @dataclass(frozen=True)
 class StaticLayerSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
+    bounds: InputBounds = nested(InputBounds)
     window: WindowSettings = nested(WindowSettings)
     map_file: str = setting("", "PLY point cloud in world_frame, as RTAB-Map exports it (File > Export clouds)")
     cloud_topic: str = setting("", "a sensor_msgs/PointCloud2 topic such as /rtabmap/cloud_map; empty: the "
@@ -75,6 +86,8 @@ class CameraLayerSettings:
 
 @dataclass(frozen=True)
 class TerrainLayerSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
+    bounds: InputBounds = nested(InputBounds)
     camera: CameraLayerSettings = nested(CameraLayerSettings)
     terrain: TerrainSettings = nested(TerrainSettings)
     label_source: str = setting("segformer", "segformer: SegFormer on <ns>/color/image_raw; topic: class ids on "
@@ -93,12 +106,16 @@ class TerrainLayerSettings:
 
 @dataclass(frozen=True)
 class DynamicLayerSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
+    bounds: InputBounds = nested(InputBounds)
     camera: CameraLayerSettings = nested(CameraLayerSettings)
     dynamic: DynamicSettings = nested(DynamicSettings)
 
 
 @dataclass(frozen=True)
 class RiskFusionSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
+    bounds: InputBounds = nested(InputBounds)
     fusion: FusionSettings = nested(FusionSettings)
     rate: float = setting(10.0, "fused maps per second while inputs pause (a new live layer goes out at once)",
                           "Hz")
@@ -115,7 +132,9 @@ class CmdVelSettings:
 
 @dataclass(frozen=True)
 class MPPIControllerSettings:
-    frame: FrameSettings = nested(FrameSettings)
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
+    bounds: InputBounds = nested(InputBounds)
+    window: WindowSettings = nested(WindowSettings)
     controller: ControllerSettings = nested(ControllerSettings)
     rate: float = setting(10.0, "control cycles per second", "Hz")
     cmd_vel: CmdVelSettings = nested(CmdVelSettings)
@@ -141,6 +160,7 @@ class BaseDriverSettings:
 
 @dataclass(frozen=True)
 class Q500MBaseSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
     frame: FrameSettings = nested(FrameSettings)
     backend: str = setting("fake", "fake: the pymunk chair; luci: the LUCI payload (needs luci_messages)",
                            choices=BACKENDS)

@@ -7,13 +7,15 @@ import importlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from lrm_nav.core.settings import setting
+from lrm_nav.core.settings import nested, setting
+from lrm_nav.core.stack import LifecycleSettings
 
 
 @dataclass(frozen=True)
 class BagReplaySettings:
     """``bag_replay``: which bag, how fast, which topics."""
 
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
     bag: str = setting("", "a rosbag2 folder (mcap or sqlite3) or its .mcap / .db3 file")
     rate: float = setting(1.0, "playback speed factor")
     loop: bool = setting(False, "start again at the end")

@@ -20,8 +20,8 @@ from lrm_nav.core.camera import Intrinsics
 from lrm_nav.io.image_msg import (ImageMessageError, color_from_msg, depth_from_msg, intrinsics_from_msg,
                                   labels_from_msg)
 from lrm_nav.core.pose_history import PoseHistory
-from lrm_nav.io.pose_msg import PoseMessageError, pose3_from_odometry, stamp_seconds
-from lrm_nav.io.ros import ERROR, OK, WARN
+from lrm_nav.io.pose_msg import stamp_seconds
+from lrm_nav.io.ros import WARN
 
 
 @dataclass
@@ -34,12 +34,13 @@ class CameraFrame:
 
 
 class CameraInputs:
-    """Subscribes to every camera's topics and hands out each new, well-formed, paired frame once."""
+    """Subscribes to every camera's topics (through ``guard``'s node) and hands out each new, well-formed,
+    paired frame once; a malformed or out-of-bounds image is refused as ``guard`` refuses inputs."""
 
-    def __init__(self, node, status, cameras, image_kind: str | None, sync_slop: float):
+    def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float):
         if image_kind not in (None, "color", "labels"):
             raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
-        self._status = status
+        self._guard = guard
         self._kind = image_kind
         self._slop = sync_slop
         self._newest: dict[str, dict[str, object]] = {}
@@ -54,7 +55,8 @@ class CameraInputs:
             self._newest[ns] = {}
             for role, topic in topics.items():
                 msg_type = CameraInfo if role == "info" else Image
-                node.create_subscription(msg_type, topic, self._keeper(ns, role), qos_profile_sensor_data)
+                subscribe = getattr(node, "subscription", node.create_subscription)
+                subscribe(msg_type, topic, self._keeper(ns, role), qos_profile_sensor_data)
 
     def _keeper(self, ns, role):
         def keep(msg):
@@ -83,36 +85,37 @@ class CameraInputs:
 
     def _decode(self, ns, stamp, depth_msg, info_msg, image_msg):
         base = ns.rstrip("/")
+        guard, bounds = self._guard, self._guard.bounds
+        depth_key, info_key = f"{base}/depth/image_raw", f"{base}/color/camera_info"
         try:
-            depth = depth_from_msg(depth_msg)
+            depth = depth_from_msg(depth_msg, bounds)
         except ImageMessageError as err:
-            self._status.report(f"{base}/depth/image_raw", ERROR, f"frame dropped: {err}")
+            guard.refuse(depth_key, err)
             return None
-        self._status.report(f"{base}/depth/image_raw", OK, "depth ok")
+        guard.accept(depth_key, "depth ok")
         try:
-            intrinsics = intrinsics_from_msg(info_msg)
+            intrinsics = intrinsics_from_msg(info_msg, bounds)
+            if (intrinsics.height, intrinsics.width) != depth.shape:
+                raise ImageMessageError("camera_info and depth sizes differ",
+                                        f"camera_info is {intrinsics.width}x{intrinsics.height} but depth is "
+                                        f"{depth.shape[1]}x{depth.shape[0]}")
         except ImageMessageError as err:
-            self._status.report(f"{base}/color/camera_info", ERROR, f"frame dropped: {err}")
+            guard.refuse(info_key, err)
             return None
-        if (intrinsics.height, intrinsics.width) != depth.shape:
-            self._status.report(f"{base}/color/camera_info", ERROR,
-                                f"frame dropped: camera_info is {intrinsics.width}x{intrinsics.height} but depth "
-                                f"is {depth.shape[1]}x{depth.shape[0]}")
-            return None
-        self._status.report(f"{base}/color/camera_info", OK, "camera_info ok")
+        guard.accept(info_key, "camera_info ok")
         image = None
         if self._kind is not None:
-            topic = f"{base}/{'color' if self._kind == 'color' else 'segmentation'}/image_raw"
+            key = f"{base}/{'color' if self._kind == 'color' else 'segmentation'}/image_raw"
             try:
-                image = color_from_msg(image_msg) if self._kind == "color" else labels_from_msg(image_msg)
+                image = (color_from_msg if self._kind == "color" else labels_from_msg)(image_msg, bounds)
+                if image.shape[:2] != depth.shape:
+                    raise ImageMessageError("image and depth sizes differ",
+                                            f"image is {image.shape[1]}x{image.shape[0]} but depth is "
+                                            f"{depth.shape[1]}x{depth.shape[0]}")
             except ImageMessageError as err:
-                self._status.report(topic, ERROR, f"frame dropped: {err}")
+                guard.refuse(key, err)
                 return None
-            if image.shape[:2] != depth.shape:
-                self._status.report(topic, ERROR, f"frame dropped: image is {image.shape[1]}x{image.shape[0]} "
-                                                  f"but depth is {depth.shape[1]}x{depth.shape[0]}")
-                return None
-            self._status.report(topic, OK, "image ok")
+            guard.accept(key, "image ok")
         return CameraFrame(ns, stamp, depth, intrinsics, image)
 
 
@@ -122,22 +125,20 @@ class OdomTracker:
     # Seconds of poses kept to place images by their stamp: a camera frame is never this late.
     KEEP_SECONDS = 2.0
 
-    def __init__(self, node, status, world_frame: str):
+    def __init__(self, node, guard):
         self._node = node
-        self._status = status
-        self._world_frame = world_frame
+        self._guard = guard
         self.history = PoseHistory(self.KEEP_SECONDS)
         self.received_at = None  # node-clock seconds of the newest good message
-        node.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+        subscribe = getattr(node, "subscription", node.create_subscription)
+        subscribe(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
 
     def _on_odom(self, msg):
-        try:
-            pose = pose3_from_odometry(msg, self._world_frame)
-        except PoseMessageError as err:
-            self._status.report("odom", ERROR, f"dropped a message: {err}")
+        odometry = self._guard.odometry("odom", msg)
+        if odometry is None:
             return
-        self._status.report("odom", OK, "pose received")
-        self.history.add(stamp_seconds(msg.header.stamp), pose)
+        self._guard.accept("odom", "pose received")
+        self.history.add(stamp_seconds(msg.header.stamp), odometry[2])
         self.received_at = self._node.get_clock().now().nanoseconds * 1e-9
 
     def pose_at(self, stamp: float, tolerance: float = 0.1):

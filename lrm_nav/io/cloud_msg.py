@@ -5,36 +5,54 @@ from __future__ import annotations
 import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 
+from lrm_nav.core.bounds import InputBounds, InputRefused
 
-class CloudMessageError(ValueError):
-    """A cloud message that cannot be used; the text says why."""
+
+class CloudMessageError(InputRefused):
+    """A cloud message that cannot be used; ``cause`` says why in fixed words, the text with the numbers."""
 
 
 _FIELD_TYPES = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
+_DEFAULT_BOUNDS = InputBounds()
 
 
-def points_from_cloud(msg: PointCloud2) -> np.ndarray:
-    """x, y, z of every finite point, float64 (n, 3)."""
+def points_from_cloud(msg: PointCloud2, bounds: InputBounds = _DEFAULT_BOUNDS) -> np.ndarray:
+    """x, y, z of every finite point, float64 (n, 3). The layout (fields, steps, data length, size) is
+    checked before any point is read."""
     fields = {f.name: f for f in msg.fields}
     missing = [axis for axis in "xyz" if axis not in fields]
     if missing:
-        raise CloudMessageError(f"cloud has no field(s) {', '.join(missing)}")
-    count = msg.width * msg.height
-    if msg.point_step == 0 or len(msg.data) < count * msg.point_step:
-        raise CloudMessageError(f"cloud data has {len(msg.data)} bytes, expected {count} points of "
-                                f"{msg.point_step} bytes")
+        raise CloudMessageError("cloud fields missing", f"no field(s) {', '.join(missing)}")
+    count = int(msg.width) * int(msg.height)
+    try:
+        bounds.check_cloud_size(count)
+    except InputRefused as err:
+        raise CloudMessageError(err.cause, err.detail) from None
+    step = int(msg.point_step)
     order = ">" if msg.is_bigendian else "<"
     formats = []
     for axis in "xyz":
         f = fields[axis]
         if f.datatype not in _FIELD_TYPES:
-            raise CloudMessageError(f"field {axis} has datatype {f.datatype}; only float32 and float64 are read")
+            raise CloudMessageError("cloud field type unusable",
+                                    f"field {axis} has datatype {f.datatype}; only float32 and float64 are read")
+        if f.offset + np.dtype(_FIELD_TYPES[f.datatype]).itemsize > step:
+            raise CloudMessageError("cloud layout wrong", f"field {axis} at offset {f.offset} does not fit a "
+                                                          f"{step}-byte point")
         formats.append(order + _FIELD_TYPES[f.datatype])
+    row_bytes = int(msg.width) * step
+    rows = int(msg.height)
+    row_step = int(msg.row_step) if rows > 1 else row_bytes
+    if row_step < row_bytes or len(msg.data) < row_step * max(rows - 1, 0) + row_bytes:
+        raise CloudMessageError("cloud data length wrong", f"{len(msg.data)} bytes for {rows} rows of "
+                                                           f"{msg.width} points of {step} bytes, row_step {msg.row_step}")
+    if count == 0:
+        return np.zeros((0, 3))
     dtype = np.dtype({"names": list("xyz"), "formats": formats,
-                      "offsets": [fields[a].offset for a in "xyz"], "itemsize": msg.point_step})
-    raw = np.frombuffer(msg.data, dtype=np.uint8, count=count * msg.point_step)
-    if msg.height > 1 and msg.row_step != msg.width * msg.point_step:
-        raw = np.frombuffer(msg.data, dtype=np.uint8).reshape(msg.height, msg.row_step)[:, : msg.width * msg.point_step]
+                      "offsets": [fields[a].offset for a in "xyz"], "itemsize": step})
+    raw = np.frombuffer(msg.data, dtype=np.uint8, count=count * step)
+    if rows > 1 and row_step != row_bytes:
+        raw = np.frombuffer(msg.data, dtype=np.uint8, count=row_step * rows).reshape(rows, row_step)[:, :row_bytes]
         raw = np.ascontiguousarray(raw).reshape(-1)
     table = raw.view(dtype)
     xyz = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)

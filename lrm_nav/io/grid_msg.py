@@ -13,15 +13,20 @@ import math
 import numpy as np
 from nav_msgs.msg import OccupancyGrid
 
+from lrm_nav.core.bounds import InputBounds, InputRefused
 from lrm_nav.core.grid import GridGeometry, quantise_risk, risk_from_cells
 
 
-class GridMessageError(ValueError):
-    """A grid message that cannot be used; the text says why."""
+class GridMessageError(InputRefused):
+    """A grid message that cannot be used; ``cause`` says why in fixed words, the text with the numbers."""
 
 
 class GridFrameError(GridMessageError):
     """A well-formed grid in a frame other than ``world_frame``."""
+
+
+# The bounds a grid is held to when the caller gives none: INTERFACES.md's defaults.
+DEFAULT_BOUNDS = InputBounds()
 
 
 def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
@@ -34,44 +39,46 @@ def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
-def geometry_from_msg(msg: OccupancyGrid) -> GridGeometry:
-    """The grid geometry of an OccupancyGrid; raises GridMessageError when it is unusable."""
+def geometry_from_msg(msg: OccupancyGrid, bounds: InputBounds = DEFAULT_BOUNDS,
+                      node_resolution: float | None = None) -> GridGeometry:
+    """The grid geometry of an OccupancyGrid, checked against ``bounds`` (and, when given, the node's own
+    resolution) before its data is touched; raises GridMessageError when it is unusable."""
     info = msg.info
-    res = float(info.resolution)
-    if not math.isfinite(res) or res <= 0.0:
-        raise GridMessageError(f"resolution must be positive, got {res}")
     q = info.origin.orientation
+    position = (info.origin.position.x, info.origin.position.y, info.origin.position.z)
+    try:
+        bounds.check_grid(int(info.width), int(info.height), float(info.resolution), len(msg.data), position,
+                          node_resolution)
+    except InputRefused as err:
+        raise GridMessageError(err.cause, err.detail) from None
     quat = (q.x, q.y, q.z, q.w)
-    position = (info.origin.position.x, info.origin.position.y)
-    if not all(math.isfinite(v) for v in quat + position):
-        raise GridMessageError("origin pose is not finite")
+    if not all(math.isfinite(v) for v in quat):
+        raise GridMessageError("grid origin not finite", f"orientation {quat}")
     norm = math.sqrt(sum(v * v for v in quat))
     if norm < 1e-6:
-        raise GridMessageError("origin orientation is a zero quaternion")
+        raise GridMessageError("grid origin orientation unusable", "a zero quaternion")
     qx, qy, qz, qw = (v / norm for v in quat)
     # A grid must lie in the ground plane: roll and pitch would tilt its cells.
     if abs(qx) > 1e-3 or abs(qy) > 1e-3:
-        raise GridMessageError("origin orientation has roll or pitch; grids must lie in the x-y plane")
-    return GridGeometry(res, int(info.width), int(info.height), position[0], position[1],
+        raise GridMessageError("grid not planar", "its origin has roll or pitch; grids must lie in the x-y plane")
+    return GridGeometry(float(info.resolution), int(info.width), int(info.height), position[0], position[1],
                         yaw_from_quaternion(qx, qy, qz, qw))
 
 
-def grid_from_msg(msg: OccupancyGrid) -> tuple[np.ndarray, GridGeometry]:
+def grid_from_msg(msg: OccupancyGrid, bounds: InputBounds = DEFAULT_BOUNDS,
+                  node_resolution: float | None = None) -> tuple[np.ndarray, GridGeometry]:
     """OccupancyGrid -> (float32 risk array (rows, cols), NaN unknown; geometry).
 
-    Raises GridMessageError when the data length is not width*height, the
-    resolution is not positive, or a value lies outside -1..100.
+    Raises GridMessageError for anything INTERFACES.md's input bounds refuse: an empty grid, a data
+    length other than width x height, too many cells, a resolution not finite or too fine, an origin not
+    finite, too far or not planar, a value outside -1..100.
     """
-    geometry = geometry_from_msg(msg)
-    expected = geometry.width * geometry.height
-    raw = np.frombuffer(msg.data, dtype=np.int8) if len(msg.data) else np.zeros(0, np.int8)
-    if raw.size != expected:
-        raise GridMessageError(
-            f"data has {raw.size} cells but width*height is {geometry.width}*{geometry.height}={expected}")
+    geometry = geometry_from_msg(msg, bounds, node_resolution)
+    raw = np.frombuffer(msg.data, dtype=np.int8)
     bad = (raw < -1) | (raw > 100)
     if bad.any():
-        raise GridMessageError(
-            f"{int(bad.sum())} cells hold values outside -1..100 (first: {int(raw[bad][0])})")
+        raise GridMessageError("grid values out of range",
+                               f"{int(bad.sum())} cells outside -1..100 (first: {int(raw[bad][0])})")
     return risk_from_cells(raw.reshape(geometry.shape)), geometry
 
 
@@ -99,13 +106,10 @@ def msg_from_grid(risk: np.ndarray, geometry: GridGeometry, frame_id: str, stamp
     return msg
 
 
-def grid_in_frame(msg: OccupancyGrid, world_frame: str) -> tuple[np.ndarray, GridGeometry]:
+def grid_in_frame(msg: OccupancyGrid, world_frame: str, bounds: InputBounds = DEFAULT_BOUNDS,
+                  node_resolution: float | None = None) -> tuple[np.ndarray, GridGeometry]:
     """``grid_from_msg`` for a grid that must be in ``world_frame`` (there is no tf2 to move it)."""
     if msg.header.frame_id != world_frame:
-        raise GridFrameError(f"grid in frame '{msg.header.frame_id}', expected world_frame '{world_frame}'")
-    return grid_from_msg(msg)
-
-
-def drop_reason(err: GridMessageError) -> str:
-    """The one log line a node gives for a grid it drops."""
-    return f"dropped a {err}" if isinstance(err, GridFrameError) else f"dropped malformed grid: {err}"
+        raise GridFrameError("grid in the wrong frame",
+                             f"frame '{msg.header.frame_id}', expected world_frame '{world_frame}'")
+    return grid_from_msg(msg, bounds, node_resolution)

@@ -7,14 +7,20 @@ class ids. Anything else raises ImageMessageError with the reason.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image
 
+from lrm_nav.core.bounds import InputBounds, InputRefused
 from lrm_nav.core.camera import Intrinsics, depth_from_millimetres
 
 
-class ImageMessageError(ValueError):
-    """An image message that cannot be used; the text says why."""
+class ImageMessageError(InputRefused):
+    """An image message that cannot be used; ``cause`` says why in fixed words, the text with the numbers."""
+
+
+_DEFAULT_BOUNDS = InputBounds()
 
 
 _LAYOUTS = {  # encoding -> (dtype, channels)
@@ -28,26 +34,30 @@ COLOR_ENCODINGS = ("rgb8", "bgr8")
 LABEL_ENCODINGS = ("mono8", "mono16", "8UC1", "16UC1")
 
 
-def _array(msg: Image, allowed) -> np.ndarray:
+def _array(msg: Image, allowed, bounds: InputBounds) -> np.ndarray:
     if msg.encoding not in allowed:
-        raise ImageMessageError(f"unsupported encoding '{msg.encoding}'; expected one of {', '.join(allowed)}")
+        raise ImageMessageError("image encoding unsupported",
+                                f"'{msg.encoding}'; expected one of {', '.join(allowed)}")
+    try:
+        bounds.check_image_size(int(msg.width), int(msg.height))
+    except InputRefused as err:
+        raise ImageMessageError(err.cause, err.detail) from None
     dtype, channels = _LAYOUTS[msg.encoding]
     dtype = np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<")
     row_bytes = msg.width * channels * dtype.itemsize
-    if msg.width == 0 or msg.height == 0:
-        raise ImageMessageError("image is empty")
     if msg.step < row_bytes:
-        raise ImageMessageError(f"step {msg.step} is shorter than a row of {row_bytes} bytes")
+        raise ImageMessageError("image step too short", f"step {msg.step} is shorter than a row of {row_bytes} bytes")
     if len(msg.data) < msg.step * msg.height:
-        raise ImageMessageError(f"data has {len(msg.data)} bytes, expected step*height = {msg.step * msg.height}")
+        raise ImageMessageError("image data length wrong",
+                                f"data has {len(msg.data)} bytes, expected step*height = {msg.step * msg.height}")
     raw = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
     pixels = raw[:, :row_bytes].copy().view(dtype).reshape(msg.height, msg.width, channels)
     return pixels.astype(dtype.newbyteorder("="), copy=False)
 
 
-def depth_from_msg(msg: Image) -> np.ndarray:
+def depth_from_msg(msg: Image, bounds: InputBounds = _DEFAULT_BOUNDS) -> np.ndarray:
     """Depth in metres (float32, NaN where there is no return)."""
-    pixels = _array(msg, DEPTH_ENCODINGS)[..., 0]
+    pixels = _array(msg, DEPTH_ENCODINGS, bounds)[..., 0]
     if msg.encoding == "16UC1":
         return depth_from_millimetres(pixels)
     depth = pixels.astype(np.float32)
@@ -55,24 +65,29 @@ def depth_from_msg(msg: Image) -> np.ndarray:
     return depth
 
 
-def color_from_msg(msg: Image) -> np.ndarray:
+def color_from_msg(msg: Image, bounds: InputBounds = _DEFAULT_BOUNDS) -> np.ndarray:
     """An RGB uint8 image (height, width, 3)."""
-    pixels = _array(msg, COLOR_ENCODINGS)
+    pixels = _array(msg, COLOR_ENCODINGS, bounds)
     return pixels[..., ::-1].copy() if msg.encoding == "bgr8" else pixels
 
 
-def labels_from_msg(msg: Image) -> np.ndarray:
+def labels_from_msg(msg: Image, bounds: InputBounds = _DEFAULT_BOUNDS) -> np.ndarray:
     """Class ids (int32, height x width)."""
-    return _array(msg, LABEL_ENCODINGS)[..., 0].astype(np.int32)
+    return _array(msg, LABEL_ENCODINGS, bounds)[..., 0].astype(np.int32)
 
 
-def intrinsics_from_msg(msg: CameraInfo) -> Intrinsics:
-    """Pinhole intrinsics from ``k`` (row-major 3x3); raises ImageMessageError when unusable."""
+def intrinsics_from_msg(msg: CameraInfo, bounds: InputBounds = _DEFAULT_BOUNDS) -> Intrinsics:
+    """Pinhole intrinsics from ``k`` (row-major 3x3); raises ImageMessageError when unusable (a size out of
+    bounds, focal lengths not finite and positive, a principal point not finite)."""
     k = list(msg.k)
     try:
-        return Intrinsics(float(k[0]), float(k[4]), float(k[2]), float(k[5]), int(msg.width), int(msg.height))
-    except (ValueError, IndexError) as err:
-        raise ImageMessageError(f"camera_info unusable: {err}") from None
+        bounds.check_image_size(int(msg.width), int(msg.height))
+    except InputRefused as err:
+        raise ImageMessageError(f"camera_info {err.cause}", err.detail) from None
+    fx, fy, cx, cy = (float(k[i]) for i in (0, 4, 2, 5))
+    if not all(math.isfinite(v) for v in (fx, fy, cx, cy)) or fx <= 0.0 or fy <= 0.0:
+        raise ImageMessageError("camera_info intrinsics unusable", f"fx {fx}, fy {fy}, cx {cx}, cy {cy}")
+    return Intrinsics(fx, fy, cx, cy, int(msg.width), int(msg.height))
 
 
 def image_msg(array: np.ndarray, encoding: str, frame_id: str = "", stamp=None) -> Image:

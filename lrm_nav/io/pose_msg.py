@@ -2,42 +2,67 @@
 
 from __future__ import annotations
 
-import math
-
+from lrm_nav.core.bounds import InputBounds, InputRefused
 from lrm_nav.io.grid_msg import yaw_from_quaternion
 
 
-class PoseMessageError(ValueError):
-    """A pose message that cannot be used; the text says why."""
+class PoseMessageError(InputRefused):
+    """A pose message that cannot be used; ``cause`` says why in fixed words, the text with the numbers."""
 
 
-def planar_pose(pose, frame_id: str, world_frame: str) -> tuple[float, float, float]:
-    """(x, y, yaw) of a ``geometry_msgs/Pose`` stamped in ``frame_id``; it must be ``world_frame`` and finite."""
+_DEFAULT_BOUNDS = InputBounds()
+
+
+def planar_pose(pose, frame_id: str, world_frame: str, bounds: InputBounds = _DEFAULT_BOUNDS,
+                what: str = "pose") -> tuple[float, float, float]:
+    """(x, y, yaw) of a ``geometry_msgs/Pose`` stamped in ``frame_id``; it must be in ``world_frame``,
+    finite, within ``bounds.max_coordinate`` and have a usable orientation."""
     if frame_id != world_frame:
-        raise PoseMessageError(f"pose is in frame '{frame_id}', expected world_frame '{world_frame}'")
+        raise PoseMessageError(f"{what} in the wrong frame", f"frame '{frame_id}', expected world_frame "
+                                                            f"'{world_frame}'")
     p, q = pose.position, pose.orientation
-    values = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in values):
-        raise PoseMessageError("pose holds NaN or infinite values")
+    try:
+        bounds.check_position((p.x, p.y, p.z, q.x, q.y, q.z, q.w), what)
+    except InputRefused as err:
+        raise PoseMessageError(err.cause, err.detail) from None
     if q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-12:
-        raise PoseMessageError("pose orientation is a zero quaternion")
+        raise PoseMessageError(f"{what} orientation unusable", "a zero quaternion")
     return float(p.x), float(p.y), yaw_from_quaternion(q.x, q.y, q.z, q.w)
 
 
-def pose_from_odometry(msg, world_frame: str) -> tuple[float, float, float]:
+def pose_from_odometry(msg, world_frame: str, bounds: InputBounds = _DEFAULT_BOUNDS) -> tuple[float, float, float]:
     """(x, y, yaw) of the chair from a ``nav_msgs/Odometry`` whose header frame must be ``world_frame``."""
-    return planar_pose(msg.pose.pose, msg.header.frame_id, world_frame)
+    return planar_pose(msg.pose.pose, msg.header.frame_id, world_frame, bounds, "odometry pose")
 
 
-def pose3_from_odometry(msg, world_frame: str):
-    """The full 3-D pose of ``base_link`` in ``world_frame`` from a ``nav_msgs/Odometry`` (validated)."""
+def odometry_from_msg(msg, world_frame: str, bounds: InputBounds = _DEFAULT_BOUNDS):
+    """(planar pose (x, y, yaw), twist (v, w), 3-D pose of ``base_link`` in ``world_frame``) of a
+    ``nav_msgs/Odometry``, every field checked: the frame, finite values, the position within
+    ``max_coordinate``, and a speed within twice the envelope."""
     import numpy as np
 
     from lrm_nav.core.camera import Pose3, rotation_quaternion
 
-    planar_pose(msg.pose.pose, msg.header.frame_id, world_frame)  # raises on a bad frame or values
+    planar = pose_from_odometry(msg, world_frame, bounds)
+    v, w = float(msg.twist.twist.linear.x), float(msg.twist.twist.angular.z)
+    try:
+        bounds.check_odometry_speed(v, w)
+    except InputRefused as err:
+        raise PoseMessageError(err.cause, err.detail) from None
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    return Pose3(rotation_quaternion(q.x, q.y, q.z, q.w), np.array([p.x, p.y, p.z], dtype=np.float64))
+    pose3 = Pose3(rotation_quaternion(q.x, q.y, q.z, q.w), np.array([p.x, p.y, p.z], dtype=np.float64))
+    return planar, (v, w), pose3
+
+
+def goal_from_msg(msg, world_frame: str, bounds: InputBounds = _DEFAULT_BOUNDS, chair=None):
+    """(x, y, yaw) of a ``geometry_msgs/PoseStamped`` goal: a pose as ``planar_pose`` checks it, and no
+    farther than ``max_goal_distance`` from ``chair`` (x, y) when the chair's pose is known."""
+    goal = planar_pose(msg.pose, msg.header.frame_id, world_frame, bounds, "goal")
+    try:
+        bounds.check_goal(goal, chair)
+    except InputRefused as err:
+        raise PoseMessageError(err.cause, err.detail) from None
+    return goal
 
 
 def stamp_seconds(stamp) -> float:

@@ -54,11 +54,12 @@ class StatusReporter:
         self._last_logged: dict[tuple[str, bytes, str], float] = {}
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
-    def report(self, key: str, level: bytes, message: str) -> bool:
+    def report(self, key: str, level: bytes, message: str, detail: str = "") -> bool:
         """Set the status of ``key``; returns True when it changed.
 
         A change is logged unless the same line was logged within the quiet
         period, so an input that flaps between good and bad logs once, not per message.
+        ``detail`` (numbers that differ from message to message) goes into the log line, not the status.
         """
         previous = self._statuses.get(key)
         if previous == (level, message):
@@ -74,7 +75,7 @@ class StatusReporter:
             return True
         self._last_logged[(key, level, message)] = now
         logger = self._node.get_logger()
-        text = f"{key}: {message}"
+        text = f"{key}: {message}" + (f" ({detail})" if detail else "")
         if level == OK:
             logger.info(text)
         elif level == WARN:
@@ -134,9 +135,18 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
     code = 0
     try:
         node = node_factory()
+        if getattr(node, "autostart", False):
+            # A managed node that configures and activates itself; one that cannot start says why once.
+            from rclpy.lifecycle import TransitionCallbackReturn
+
+            if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                raise _AlreadyReported()  # configure said why, in one line
+            node.trigger_activate()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _AlreadyReported:
+        code = 1
     except (NodeStartupError, ParameterException) as err:
         # A parameter of the wrong type in a params file is a user error too: one line, no traceback.
         logger = node.get_logger() if node is not None else rclpy.logging.get_logger("lrm_nav")
@@ -145,6 +155,8 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
     finally:
         try:
             if node is not None:
+                if getattr(node, "active", False) and rclpy.ok():
+                    node.trigger_deactivate()  # a managed node stops cleanly: the controller zeroes /cmd_vel
                 node.destroy_node()
             if rclpy.ok():
                 rclpy.shutdown()
@@ -155,3 +167,7 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
 
 class NodeStartupError(RuntimeError):
     """A node cannot start; its text is the one line the user sees."""
+
+
+class _AlreadyReported(Exception):
+    """A start-up failure the node has already logged."""

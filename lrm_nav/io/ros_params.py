@@ -2,7 +2,8 @@
 type, default, description with unit) and reads them back as one validated settings object.
 
 Parameters marked ``dynamic`` may change while the node runs (``ros2 param set``), through the node's
-``on_change`` callback; the others are read-only once the node has started.
+``on_change`` callback; a change to any other is refused while the node is configured (it takes effect
+at the next configure).
 """
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ def _ros_type(param) -> int:
     return _ARRAY_TYPES[param.item] if param.kind is tuple else _SCALAR_TYPES[param.kind]
 
 
-def _declare(node, param, dynamic: bool) -> None:
+def _declare(node, param) -> None:
     kind = _ros_type(param)
-    descriptor = ParameterDescriptor(description=describe_parameter(param), type=kind, read_only=not dynamic)
+    descriptor = ParameterDescriptor(description=describe_parameter(param), type=kind)
     if param.kind is tuple and not param.default:
         # An empty list has no type of its own: declared typed and unset, read back as the default.
         node.declare_parameter(param.name, _UNSET[kind], descriptor)
@@ -47,44 +48,45 @@ def _value(node, param):
     return param.default if value is None else value
 
 
-def declare_settings(node, cls, on_change=None):
-    """Declare every parameter of settings ``cls`` on ``node`` and return the settings they give
-    (SettingsError when a value is unusable). ``on_change(settings)`` is called with the new settings
-    when a dynamic parameter is set at run time; without it every parameter is read-only."""
-    declared = set()
+def _all_parameters(node, cls) -> list:
+    """The parameters of ``cls`` with the camera rig's mounts for the cameras the node holds now, each
+    declared on ``node`` if it was not yet."""
+    full = parameters(cls)
+    for _ in range(2):  # the base parameters; then, once ``cameras`` is known, the rig's mounts
+        for p in full:
+            if not node.has_parameter(p.name):
+                _declare(node, p)
+        rig = [p for p in full if p.name == "cameras"]
+        if not rig:
+            break
+        full = parameters(cls, cameras=list(_value(node, rig[0])))
+    return full
 
-    def declare_all(params):
-        for p in params:
-            if p.name not in declared:
-                _declare(node, p, dynamic=on_change is not None and p.dynamic)
-                declared.add(p.name)
 
-    base = parameters(cls)
-    declare_all(base)
-    values = {p.name: _value(node, p) for p in base}
-    # The camera rig's mounts are named by its cameras: declared once ``cameras`` is known.
-    cameras = values.get("cameras") if any(p.name == "cameras" for p in base) else None
-    if cameras is not None:
-        full = parameters(cls, cameras=list(cameras))
-        declare_all(full)
-        values = {p.name: _value(node, p) for p in full}
-    settings = from_flat(cls, values)
-    if on_change is not None:
-        state = {"settings": settings}
-        dynamic = {p.name for p in parameters(cls) if p.dynamic}
+def read_settings(node, cls):
+    """The settings ``cls`` the node's parameters give now; SettingsError when a value is unusable."""
+    return from_flat(cls, {p.name: _value(node, p) for p in _all_parameters(node, cls)})
 
-        def on_set(changes) -> SetParametersResult:
-            updates = {c.name: c.value for c in changes if c.name in dynamic}
-            if not updates:
-                return SetParametersResult(successful=True)
-            try:
-                candidate = replace_flat(state["settings"], updates)
-            except SettingsError as err:
-                return SetParametersResult(successful=False, reason=str(err))
-            state["settings"] = candidate
-            on_change(candidate)
-            return SetParametersResult(successful=True)
 
-        node.add_on_set_parameters_callback(on_set)
-    return settings
+def declare_settings(node, cls, on_change=None, configured=None) -> None:
+    """Declare every parameter of settings ``cls`` on ``node``. While ``configured()`` is true a change to
+    a parameter that is not dynamic is refused (it takes effect at configure), and a change to a dynamic
+    one is validated and handed to ``on_change(settings)``; without ``on_change`` none is dynamic."""
+    _all_parameters(node, cls)
+    dynamic = {p.name for p in parameters(cls) if p.dynamic} if on_change is not None else set()
 
+    def on_set(changes) -> SetParametersResult:
+        if configured is None or not configured():
+            return SetParametersResult(successful=True)  # read at the next configure
+        held = [c.name for c in changes if c.name not in dynamic]
+        if held:
+            return SetParametersResult(successful=False, reason=f"{held[0]} takes effect at configure: deactivate "
+                                                                 "and clean up the node first")
+        try:
+            candidate = replace_flat(read_settings(node, cls), {c.name: c.value for c in changes})
+        except SettingsError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        on_change(candidate)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)

@@ -11,23 +11,41 @@ import sys
 import threading
 import time
 
-from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.io.bags import BagError, BagReplaySettings, message_class, open_bag, read_messages
-from lrm_nav.io.ros import ERROR, OK, NodeStartupError, StatusReporter, run_node
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import ERROR, OK, NodeStartupError, run_node
 
 
-class BagReplayNode(Node):
+def recorded_qos(connection) -> QoSProfile:
+    """The QoS a topic was recorded with (a latched map is replayed latched); reliable keep-last 10 when
+    the bag does not say."""
+    offered = getattr(getattr(connection, "ext", None), "offered_qos_profiles", None) or []
+    profile = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    if offered:
+        if offered[0].durability.name == "TRANSIENT_LOCAL":
+            profile.durability = DurabilityPolicy.TRANSIENT_LOCAL
+            profile.depth = 1
+        if offered[0].reliability.name == "BEST_EFFORT":
+            profile.reliability = ReliabilityPolicy.BEST_EFFORT
+    return profile
+
+
+class BagReplayNode(ManagedNode):
+    SETTINGS = BagReplaySettings
+
     def __init__(self):
         super().__init__("bag_replay")
-        self.status = StatusReporter(self)
+        self.finished = threading.Event()
+        self._stop = threading.Event()
+        self._thread = None
+
+    def configure(self, settings: BagReplaySettings) -> None:
+        self.rate, self.loop = settings.rate, settings.loop
+        self.topics = tuple(t for t in settings.topics if t)
         try:
-            settings = declare_settings(self, BagReplaySettings)
-            self.rate, self.loop = settings.rate, settings.loop
-            self.topics = tuple(t for t in settings.topics if t)
             if not settings.bag:
                 raise BagError("bag is not set")
             self.reader = open_bag(settings.bag)
@@ -35,17 +53,28 @@ class BagReplayNode(Node):
             if not connections:
                 raise BagError(f"nothing to play: the bag has no topic of {list(self.topics)}")
             # Publishers for every topic up front: unknown types fail here, before anything is played.
-            self.pubs = {c.topic: self.create_publisher(message_class(c.msgtype), c.topic, 10)
+            self.pubs = {c.topic: self.publisher(message_class(c.msgtype), c.topic, recorded_qos(c))
                          for c in connections}
-        except (SettingsError, BagError) as err:
+        except BagError as err:
             raise NodeStartupError(f"bag_replay: {err}") from None
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if settings.clock else None
-        self.finished = threading.Event()
+        self.clock_pub = self.publisher(Clock, "/clock", 10) if settings.clock else None
+        self.get_logger().info(f"playing {settings.bag} ({len(self.pubs)} topics, {self.reader.message_count} "
+                               f"messages, {self.reader.duration * 1e-9:.1f} s) at x{self.rate}"
+                               f"{' looping' if self.loop else ''}")
+
+    def activate(self) -> None:
+        self._stop.clear()
+        self.finished.clear()
         self._thread = threading.Thread(target=self._play, daemon=True)
         self._thread.start()
-        self.create_timer(1.0, self.status.publish)
-        self.get_logger().info(f"playing {settings.bag} ({len(self.pubs)} topics, {self.reader.message_count} messages, "
-                               f"{self.reader.duration * 1e-9:.1f} s) at x{self.rate}{' looping' if self.loop else ''}")
+
+    def deactivate(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    def cleanup(self) -> None:
+        self.reader.close()
 
     def _play(self) -> None:
         try:
@@ -56,8 +85,10 @@ class BagReplayNode(Node):
                     start_bag = stamp if start_bag is None else start_bag
                     due = start_wall + (stamp - start_bag) * 1e-9 / self.rate
                     delay = due - time.monotonic()
-                    if delay > 0:
-                        time.sleep(delay)
+                    if delay > 0 and self._stop.wait(delay):
+                        break
+                    if self._stop.is_set():
+                        break
                     if self.clock_pub is not None:
                         clock = Clock()
                         clock.clock.sec, clock.clock.nanosec = divmod(stamp, 1_000_000_000)
@@ -65,7 +96,7 @@ class BagReplayNode(Node):
                     self.pubs[topic].publish(msg)
                     count += 1
                 self.status.report("bag", OK, f"played {count} messages")
-                if not self.loop:
+                if not self.loop or self._stop.is_set():
                     break
         except BagError as err:
             self.status.report("bag", ERROR, str(err))

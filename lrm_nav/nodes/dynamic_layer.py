@@ -10,46 +10,46 @@ from __future__ import annotations
 import sys
 
 from nav_msgs.msg import OccupancyGrid
-from rclpy.node import Node
 
 from lrm_nav.core.pipeline import DynamicStage
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.core.stack import DynamicLayerSettings
 from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, placed_frames, publish_window
-from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame
-from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.inputs import InputGuard
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS, OK, run_node
 
 
-class DynamicLayerNode(Node):
+class DynamicLayerNode(ManagedNode):
+    SETTINGS = DynamicLayerSettings
+
     def __init__(self):
         super().__init__("dynamic_layer")
-        self.status = StatusReporter(self)
-        try:
-            settings = declare_settings(self, DynamicLayerSettings)
-        except SettingsError as err:
-            raise NodeStartupError(f"dynamic_layer cannot start: {err}") from None
+
+    def configure(self, settings: DynamicLayerSettings) -> None:
         camera = settings.camera
         self.world_frame = camera.window.world_frame
         self.odom_timeout = camera.odom_timeout
         self.stage = DynamicStage(settings)
-        self.inputs = CameraInputs(self, self.status, self.stage.cameras, None, sync_slop=0.0)
-        self.odom = OdomTracker(self, self.status, self.world_frame)
-        self.create_subscription(OccupancyGrid, "/lrm/risk/static", self._on_static, LATCHED_QOS)
-        self.pub = self.create_publisher(OccupancyGrid, "/lrm/risk/dynamic", LIVE_QOS)
-        self.create_timer(1.0 / camera.rate, self._on_timer)
-        self.create_timer(1.0, self.status.publish)
+        self.guard = InputGuard(self.status, settings.bounds, self.world_frame, camera.window.resolution)
+        self.inputs = CameraInputs(self, self.guard, self.stage.cameras, None, sync_slop=0.0)
+        self.odom = OdomTracker(self, self.guard)
+        self.subscription(OccupancyGrid, "/lrm/risk/static", self._on_static, LATCHED_QOS)
+        self.pub = self.publisher(OccupancyGrid, "/lrm/risk/dynamic", LIVE_QOS)
+        self.timer(1.0 / camera.rate, self._on_timer)
         self.get_logger().info(f"moving hazards from cameras {list(self.stage.cameras)}")
 
+    def cleanup(self) -> None:
+        self.stage = None
+
     def _on_static(self, msg: OccupancyGrid) -> None:
-        try:
-            self.stage.set_static(*grid_in_frame(msg, self.world_frame))
-        except GridMessageError as err:
-            self.status.report("static map", ERROR, drop_reason(err))
-            return
-        self.status.report("static map", OK, "static obstacles known")
+        grid = self.guard.grid("static map", msg)
+        if grid is not None:
+            self.stage.set_static(*grid)
+            self.guard.accept("static map", "static obstacles known")
 
     def _on_timer(self) -> None:
+        if not self.active:
+            return
         now = self.get_clock().now().nanoseconds * 1e-9
         placed = placed_frames(self.inputs, self.odom, self.status, now, self.odom_timeout, "dynamic")
         if not placed:

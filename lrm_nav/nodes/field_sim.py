@@ -13,70 +13,76 @@ import sys
 
 from geometry_msgs.msg import Pose, PoseArray, Twist
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Float32, Int32
 
 from lrm_nav.core.q500m import CommandGate
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.pose_msg import odometry_msg
-from lrm_nav.io.ros import LIVE_QOS, NodeStartupError, StatusReporter, run_node, verdict_level
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import LIVE_QOS, NodeStartupError, run_node, verdict_level
 from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
 from lrm_nav.sim.world import generate_world
 from lrm_nav.world_files import load_layout
 
 
-class FieldSimNode(Node):
+class FieldSimNode(ManagedNode):
+    SETTINGS = FieldSimSettings
+
     def __init__(self):
         super().__init__("field_sim")
-        self.status = StatusReporter(self)
+
+    def configure(self, settings: FieldSimSettings) -> None:
         try:
-            settings = declare_settings(self, FieldSimSettings)
             world = generate_world(settings.seed, settings.rho, load_layout(settings.layout or None))
             pose = list(settings.initial_pose)
             if not math.isfinite(pose[0]):
                 pose[:2] = world.place(settings.start)
-        except (SettingsError, ValueError, KeyError, OSError) as err:
+        except (KeyError, OSError) as err:
             raise NodeStartupError(f"field_sim cannot start: {err}") from None
         self.sim = FieldSimulation(world, settings, pose)
         self.gate = CommandGate(settings.driver.drive)
         self.world_frame = settings.frame.world_frame
         self.dt = 1.0 / settings.driver.odom_rate
         self.t0 = self._now()
-        self.create_subscription(Twist, "/cmd_vel", self._on_cmd, LIVE_QOS)
-        self.odom_pub = self.create_publisher(Odometry, "/odom", LIVE_QOS)
-        self.people_pub = self.create_publisher(PoseArray, "/lrm/sim/people", LIVE_QOS)
-        self.contacts_pub = self.create_publisher(Int32, "/lrm/sim/contacts", LIVE_QOS)
-        self.clearance_pub = self.create_publisher(Float32, "/lrm/sim/clearance", LIVE_QOS)
+        self.subscription(Twist, "/cmd_vel", self._on_cmd, LIVE_QOS)
+        self.odom_pub = self.publisher(Odometry, "/odom", LIVE_QOS)
+        self.people_pub = self.publisher(PoseArray, "/lrm/sim/people", LIVE_QOS)
+        self.contacts_pub = self.publisher(Int32, "/lrm/sim/contacts", LIVE_QOS)
+        self.clearance_pub = self.publisher(Float32, "/lrm/sim/clearance", LIVE_QOS)
         self.camera_pubs = {}
         for ns in self.sim.cameras:
             base = ns.rstrip("/")
             qos = qos_profile_sensor_data
-            self.camera_pubs[ns] = (self.create_publisher(Image, f"{base}/color/image_raw", qos),
-                                    self.create_publisher(Image, f"{base}/depth/image_raw", qos),
-                                    self.create_publisher(Image, f"{base}/segmentation/image_raw", qos),
-                                    self.create_publisher(CameraInfo, f"{base}/color/camera_info", qos))
+            self.camera_pubs[ns] = (self.publisher(Image, f"{base}/color/image_raw", qos),
+                                    self.publisher(Image, f"{base}/depth/image_raw", qos),
+                                    self.publisher(Image, f"{base}/segmentation/image_raw", qos),
+                                    self.publisher(CameraInfo, f"{base}/color/camera_info", qos))
         self._odom = None
-        self.create_timer(self.dt, self._on_physics)
-        self.create_timer(1.0 / settings.cameras.camera_rate, self._on_cameras)
-        self.create_timer(1.0, self.status.publish)
+        self.timer(self.dt, self._on_physics)
+        self.timer(1.0 / settings.cameras.camera_rate, self._on_cameras)
         k = self.sim.intrinsics
         self.get_logger().info(
             f"field hospital seed {settings.seed} rho {settings.rho}: {len(world.patches)} terrain and "
             f"{len(world.hills)} slope patches, {len(world.people)} people; chair at "
             f"({pose[0]:.1f}, {pose[1]:.1f}); cameras {list(self.sim.cameras)} {k.width}x{k.height}")
 
+    def cleanup(self) -> None:
+        self.sim = None
+
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cmd(self, twist) -> None:
+        if not self.active:
+            return
         verdict = self.gate.accept(twist.linear.x, twist.angular.z, self._now())
         self.status.report("cmd_vel", verdict_level(verdict), CommandGate.MESSAGES[verdict])
 
     def _on_physics(self) -> None:
+        if not self.active:
+            return
         now = self._now()
         self.sim.move_people(self.dt)
         self.sim.drive(*self.gate.wheels(now, self.dt), self.dt)
@@ -89,7 +95,7 @@ class FieldSimNode(Node):
         self._odom = msg
 
     def _on_cameras(self) -> None:
-        if self._odom is None:
+        if self._odom is None or not self.active:
             return
         stamp = self._odom.header.stamp
         for shot in self.sim.shoot(self._now() - self.t0):

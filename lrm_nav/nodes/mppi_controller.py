@@ -14,17 +14,17 @@ import sys
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
+from lrm_nav.core.bounds import InputRefused
 from lrm_nav.core.mppi.controller import NavigationController, State
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.core.stack import MPPIControllerSettings
-from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, quaternion_from_yaw
-from lrm_nav.io.pose_msg import PoseMessageError, planar_pose, pose_from_odometry
-from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.grid_msg import quaternion_from_yaw
+from lrm_nav.io.inputs import InputGuard
+from lrm_nav.io.pose_msg import goal_from_msg
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, run_node
 
 # The controller's state as /lrm/mission/status names it (INTERFACES.md: active, reached, aborted), and
 # how loud /diagnostics says it.
@@ -32,95 +32,101 @@ MISSION_STATE = {State.IDLE: ("active", OK), State.ACTIVE: ("active", OK), State
                  State.BLOCKED: ("active", WARN), State.REACHED: ("reached", OK)}
 
 
-class MPPIControllerNode(Node):
+class MPPIControllerNode(ManagedNode):
+    SETTINGS = MPPIControllerSettings
+
     def __init__(self):
         super().__init__("mppi_controller")
-        try:
-            settings = declare_settings(self, MPPIControllerSettings)
-        except SettingsError as err:
-            raise NodeStartupError(f"mppi_controller cannot start: {err}") from None
+
+    def configure(self, settings: MPPIControllerSettings) -> None:
         self.controller = NavigationController(settings.controller)
-        self.world_frame = settings.frame.world_frame
-        self.status = StatusReporter(self)
+        self.world_frame = settings.window.world_frame
+        self.guard = InputGuard(self.status, settings.bounds, self.world_frame, settings.window.resolution)
         self.pose = self.velocity = None
         self.odom_at = self.map_at = None
         self.goal_id = 0
         self.mission = None  # the status JSON of the current goal
         self.stamped = settings.cmd_vel.use_stamped_cmd_vel
-        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, "/cmd_vel", LIVE_QOS)
-        self.plan_pub = self.create_publisher(Path, "/lrm/mppi/plan", LIVE_QOS)
-        self.route_pub = self.create_publisher(Path, "/lrm/route", LIVE_QOS)
-        self.status_pub = self.create_publisher(String, "/lrm/mission/status", LIVE_QOS)
-        self.create_subscription(OccupancyGrid, "/lrm/risk/fused", self._on_fused, LIVE_QOS)
+        self.cmd_pub = self.publisher(TwistStamped if self.stamped else Twist, "/cmd_vel", LIVE_QOS)
+        self.plan_pub = self.publisher(Path, "/lrm/mppi/plan", LIVE_QOS)
+        self.route_pub = self.publisher(Path, "/lrm/route", LIVE_QOS)
+        self.status_pub = self.publisher(String, "/lrm/mission/status", LIVE_QOS)
+        self.subscription(OccupancyGrid, "/lrm/risk/fused", self._on_fused, LIVE_QOS)
         for name in ("slope", "static"):
-            self.create_subscription(OccupancyGrid, f"/lrm/risk/{name}",
-                                     lambda msg, name=name: self._on_precomputed(name, msg), LATCHED_QOS)
-        self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
-        self.create_subscription(PoseStamped, "/goal_pose", self._on_goal, 10)
-        self.create_timer(1.0 / settings.rate, self._on_timer)
-        self.create_timer(1.0, self._heartbeat)
+            self.subscription(OccupancyGrid, f"/lrm/risk/{name}",
+                              lambda msg, name=name: self._on_precomputed(name, msg), LATCHED_QOS)
+        self.subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+        self.subscription(PoseStamped, "/goal_pose", self._on_goal, 10)
+        self.timer(1.0 / settings.rate, self._on_timer)
+        self.timer(1.0, self._heartbeat)
         self._route_sent = None
         mppi, footprint = settings.controller.mppi, self.controller.footprint
         self.get_logger().info(f"MPPI {mppi.samples} x {mppi.horizon} at {settings.rate} Hz, footprint "
                                f"{footprint.length} x {footprint.width} m, critics "
                                f"{', '.join(settings.controller.critics.critics)}")
 
+    def deactivate(self) -> None:
+        # The chair stops at once, not after the base's watchdog.
+        self._command(0.0, 0.0)
+
+    def cleanup(self) -> None:
+        self.controller = None
+
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     # Inputs -------------------------------------------------------------------------------------------
-    def _grid(self, msg, key):
-        try:
-            return grid_in_frame(msg, self.world_frame)
-        except GridMessageError as err:
-            self.status.report(key, ERROR, drop_reason(err))
-            return None
-
     def _on_fused(self, msg) -> None:
-        grid = self._grid(msg, "fused map")
+        grid = self.guard.grid("fused map", msg)
         if grid is None:
             return
         risk, geometry = grid
         try:
             self.controller.set_fused(risk / 100.0, geometry)
         except ValueError as err:
-            self.status.report("fused map", ERROR, f"dropped: {err}")
+            self.guard.refuse("fused map", InputRefused("fused map unusable", str(err)))
             return
         self.map_at = self._now()
-        self.status.report("fused map", OK, "fused map arriving")
+        self.guard.accept("fused map", "fused map arriving")
 
     def _on_precomputed(self, name, msg) -> None:
-        grid = self._grid(msg, f"{name} map")
-        if grid is not None:
+        key = f"{name} map"
+        grid = self.guard.grid(key, msg)
+        if grid is None:
+            return
+        try:
             self.controller.set_precomputed(name, *grid)
-            self.status.report(f"{name} map", OK, f"{name} map for the route: {grid[1].width}x{grid[1].height}")
+        except ValueError as err:
+            self.guard.refuse(key, InputRefused(f"{name} map unusable", str(err)))
+            return
+        self.guard.accept(key, f"{name} map for the route: {grid[1].width}x{grid[1].height}")
 
     def _on_odom(self, msg) -> None:
-        try:
-            self.pose = pose_from_odometry(msg, self.world_frame)
-        except PoseMessageError as err:
-            self.status.report("odom", ERROR, f"dropped a message: {err}")
-            return
-        self.velocity = (msg.twist.twist.linear.x, msg.twist.twist.angular.z)
-        if not all(math.isfinite(v) for v in self.velocity):
-            self.velocity = (0.0, 0.0)
+        odometry = self.guard.odometry("odom", msg)
+        if odometry is None:
+            return  # a refused pose is not fresh: the watchdog stops the chair if no good one follows
+        self.pose, self.velocity, _ = odometry
         self.odom_at = self._now()
+        self.guard.accept("odom", "pose received")
 
     def _on_goal(self, msg) -> None:
         self.goal_id += 1
-        goal = [msg.pose.position.x, msg.pose.position.y, 0.0]
         try:
-            goal = list(planar_pose(msg.pose, msg.header.frame_id, self.world_frame))
-        except PoseMessageError as err:
+            goal = goal_from_msg(msg, self.world_frame, self.guard.bounds, self.pose)
+        except InputRefused as err:
+            self.guard.refuse("goal", err)
             self.controller.clear_goal()
-            self._set_status("aborted", f"goal rejected: {err}", ERROR, goal)
+            position = (msg.pose.position.x, msg.pose.position.y)
+            shown = list(position) + [0.0] if all(math.isfinite(v) and abs(v) < 1e12 for v in position) else None
+            self._set_status("aborted", f"goal rejected: {err}", ERROR, shown)
             return
         self.controller.set_goal(*goal)
+        self.guard.accept("goal", "goal accepted")
         self._set_status("active", "new goal", OK, goal)
 
     # Output -------------------------------------------------------------------------------------------
     def _set_status(self, state: str, reason: str, level, goal=None) -> None:
-        goal = goal if goal is not None else (self.mission or {}).get("goal")
+        goal = goal if goal is not None or state == "aborted" else (self.mission or {}).get("goal")
         mission = {"mission": f"goal-{self.goal_id}", "goal": [round(float(g), 3) for g in goal] if goal else None,
                    "state": state, "reason": reason}
         if mission != self.mission:
@@ -131,7 +137,6 @@ class MPPIControllerNode(Node):
     def _heartbeat(self) -> None:
         if self.mission is not None:
             self.status_pub.publish(String(data=json.dumps(self.mission)))
-        self.status.publish()
 
     def _command(self, v: float, w: float) -> None:
         twist = Twist()
@@ -162,6 +167,8 @@ class MPPIControllerNode(Node):
         return msg
 
     def _on_timer(self) -> None:
+        if not self.active:
+            return
         now = self._now()
         decision = self.controller.watchdog(now, self.odom_at, self.map_at)
         if decision is None:

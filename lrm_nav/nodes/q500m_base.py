@@ -2,7 +2,8 @@
 
 Every command is clamped to the envelope (speed, yaw rate) and rate-limited (acceleration); NaN or
 infinite commands are ignored with a log line; with no command for ``cmd_timeout`` the chair brakes to a
-stop. The ``fake`` backend is the pymunk-simulated chair; ``luci`` drives the real one.
+stop, and while the node is not active it takes no command at all. The ``fake`` backend is the
+pymunk-simulated chair; ``luci`` drives the real one.
 """
 
 from __future__ import annotations
@@ -11,23 +12,24 @@ import sys
 
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 
 from lrm_nav.core.q500m import CommandGate
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.core.stack import Q500MBaseSettings
 from lrm_nav.io.base_backends import BackendError, LuciBackend
+from lrm_nav.io.lifecycle import ManagedNode
 from lrm_nav.io.pose_msg import odometry_msg
-from lrm_nav.io.ros import LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node, verdict_level
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.ros import LIVE_QOS, OK, WARN, NodeStartupError, run_node, verdict_level
 
-class Q500MBaseNode(Node):
+
+class Q500MBaseNode(ManagedNode):
+    SETTINGS = Q500MBaseSettings
+
     def __init__(self):
         super().__init__("q500m_base")
-        self.status = StatusReporter(self)
+
+    def configure(self, settings: Q500MBaseSettings) -> None:
+        drive = settings.driver.drive
         try:
-            settings = declare_settings(self, Q500MBaseSettings)
-            drive = settings.driver.drive
             if settings.backend == "fake":
                 from lrm_nav.sim.fake_base import FakeBackend
                 from lrm_nav.sim.scenario import ScenarioError
@@ -38,7 +40,7 @@ class Q500MBaseNode(Node):
                     raise BackendError(str(err)) from None
             else:
                 self.backend = LuciBackend(self, drive.envelope)
-        except (SettingsError, BackendError) as err:
+        except BackendError as err:
             raise NodeStartupError(f"q500m_base cannot start: {err}") from None
         self.world_frame = settings.frame.world_frame
         self.base_frame = settings.base_frame
@@ -46,20 +48,25 @@ class Q500MBaseNode(Node):
         self.dt = 1.0 / settings.driver.odom_rate
         self.gate = CommandGate(drive)
         if settings.cmd_vel.use_stamped_cmd_vel:
-            self.create_subscription(TwistStamped, "/cmd_vel", lambda m: self._on_cmd(m.twist), LIVE_QOS)
+            self.subscription(TwistStamped, "/cmd_vel", lambda m: self._on_cmd(m.twist), LIVE_QOS)
         else:
-            self.create_subscription(Twist, "/cmd_vel", self._on_cmd, LIVE_QOS)
-        self.odom_pub = self.create_publisher(Odometry, "/odom", LIVE_QOS) if self.backend.provides_odometry else None
-        self.create_timer(self.dt, self._on_timer)
-        self.create_timer(1.0, lambda: self.status.publish({"contacts": self.backend.contacts}))
+            self.subscription(Twist, "/cmd_vel", self._on_cmd, LIVE_QOS)
+        self.odom_pub = (self.publisher(Odometry, "/odom", LIVE_QOS) if self.backend.provides_odometry else None)
+        self.timer(self.dt, self._on_timer)
+        self.timer(1.0, lambda: self.status.publish({"contacts": self.backend.contacts}))
         envelope = drive.envelope
         self.get_logger().info(f"Q500M base ({settings.backend}): max {envelope.max_speed} m/s, "
                                f"{envelope.max_yaw_rate} rad/s, stop after {self.cmd_timeout} s without commands")
+
+    def cleanup(self) -> None:
+        self.backend = None
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cmd(self, twist) -> None:
+        if not self.active:
+            return  # an inactive base takes no command: its watchdog brakes the chair
         verdict = self.gate.accept(twist.linear.x, twist.angular.z, self._now())
         self.status.report("cmd_vel", verdict_level(verdict), CommandGate.MESSAGES[verdict])
 

@@ -5,7 +5,8 @@ latched) and ``/odom``; publishes the fused window at ``rate`` Hz, and also at
 once whenever a live layer (terrain, dynamic) arrives, so new evidence (a person
 stepping in) reaches the controller without waiting up to a period for the next
 tick. Stops publishing while a required layer is missing or a live layer is
-stale, so the controller's watchdog stops the chair.
+stale, so the controller's watchdog stops the chair. A refused grid (INTERFACES.md's
+input bounds) is never fresh: a layer that sends only refused grids goes stale.
 """
 
 from __future__ import annotations
@@ -14,47 +15,42 @@ import sys
 from functools import partial
 
 from nav_msgs.msg import OccupancyGrid, Odometry
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
 from lrm_nav.core.fused_map import LAYER_NAMES, PRECOMPUTED_LAYERS, Blocked, RiskFuser
 from lrm_nav.core.fusion import to_risk_percent
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.core.stack import RiskFusionSettings
-from lrm_nav.io.grid_msg import GridMessageError, drop_reason, grid_in_frame, msg_from_grid
-from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
-from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, NodeStartupError, StatusReporter, run_node
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.grid_msg import msg_from_grid
+from lrm_nav.io.inputs import InputGuard
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, run_node
 
 
-class RiskFusionNode(Node):
+class RiskFusionNode(ManagedNode):
+    SETTINGS = RiskFusionSettings
+
     def __init__(self):
         super().__init__("risk_fusion")
-        try:
-            # method, unknown_risk and log_odds_eps may change while the node runs (for experiments).
-            settings = declare_settings(self, RiskFusionSettings, on_change=self._on_change)
-        except SettingsError as err:
-            raise NodeStartupError(f"invalid parameter: {err}") from None
+
+    def configure(self, settings: RiskFusionSettings) -> None:
         fusion = settings.fusion
         self.world_frame = fusion.window.world_frame
-        self.period = 1.0 / settings.rate
         self.fuser = RiskFuser(fusion)
+        self.guard = InputGuard(self.status, settings.bounds, self.world_frame, fusion.window.resolution)
         self.pose = None
-        self.status = StatusReporter(self)
-
-        self.pub = self.create_publisher(OccupancyGrid, "/lrm/risk/fused", LIVE_QOS)
+        self.pub = self.publisher(OccupancyGrid, "/lrm/risk/fused", LIVE_QOS)
         for name in LAYER_NAMES:
             qos = LATCHED_QOS if name in PRECOMPUTED_LAYERS else LIVE_QOS
-            self.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", partial(self._on_layer, name), qos)
-        self.create_subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
-        self.timer = self.create_timer(self.period, self._on_timer)
-        self.create_timer(1.0, self.status.publish)
+            self.subscription(OccupancyGrid, f"/lrm/risk/{name}", partial(self._on_layer, name), qos)
+        self.subscription(Odometry, "/odom", self._on_odom, qos_profile_sensor_data)
+        self.tick = self.timer(1.0 / settings.rate, self._on_timer)
         self.get_logger().info(
             f"fusing {', '.join(LAYER_NAMES)} by {fusion.rule.method} into /lrm/risk/fused: "
             f"{fusion.window.window_size} m window at {fusion.window.resolution} m, {settings.rate} Hz, "
             f"frame '{self.world_frame}'")
 
-    def _on_change(self, settings: RiskFusionSettings) -> None:
+    def on_dynamic_change(self, settings: RiskFusionSettings) -> None:
+        # method, unknown_risk and log_odds_eps may change while the node runs (for experiments).
         self.fuser.settings = settings.fusion
         self.get_logger().info(f"fusion rule changed: {settings.fusion.rule}")
 
@@ -63,31 +59,30 @@ class RiskFusionNode(Node):
 
     def _on_layer(self, name: str, msg: OccupancyGrid) -> None:
         key = f"layer {name}"
-        try:
-            risk, geometry = grid_in_frame(msg, self.world_frame)
-        except GridMessageError as err:
-            self.status.report(key, ERROR, drop_reason(err))
+        grid = self.guard.grid(key, msg)
+        if grid is None:
             return
+        risk, geometry = grid
         now = self._now()
         self.fuser.update(name, risk, geometry, now)
-        self.status.report(key, OK, f"{geometry.width}x{geometry.height} at {geometry.resolution:.2f} m")
+        self.guard.accept(key, f"{geometry.width}x{geometry.height} at {geometry.resolution:.2f} m")
         # New live evidence goes out at once; the timer restarts, so it only ticks when inputs pause.
         if name not in PRECOMPUTED_LAYERS:
             self._publish(now)
-            self.timer.reset()
+            self.tick.reset()
 
     def _on_odom(self, msg: Odometry) -> None:
-        try:
-            self.pose = pose_from_odometry(msg, self.world_frame)
-        except PoseMessageError as err:
-            self.status.report("odom", ERROR, f"dropped a message: {err}")
-            return
-        self.status.report("odom", OK, "pose received")
+        odometry = self.guard.odometry("odom", msg)
+        if odometry is not None:
+            self.pose = odometry[0]
+            self.guard.accept("odom", "pose received")
 
     def _on_timer(self) -> None:
         self._publish(self._now())
 
     def _publish(self, now: float) -> None:
+        if not self.active:
+            return
         if self.pose is None:
             self.status.report("fusion", WARN, "waiting for /odom to centre the window")
             return

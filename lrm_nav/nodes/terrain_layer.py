@@ -13,26 +13,27 @@ from __future__ import annotations
 import sys
 
 from nav_msgs.msg import OccupancyGrid
-from rclpy.node import Node
 
 from lrm_nav.core.layers.terrain import CostTableError
 from lrm_nav.core.pipeline import TerrainStage
-from lrm_nav.core.settings import SettingsError
 from lrm_nav.core.stack import TerrainLayerSettings
 from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, placed_frames, publish_window
 from lrm_nav.io.config import load_cost_table
-from lrm_nav.io.ros import LIVE_QOS, OK, NodeStartupError, StatusReporter, run_node
-from lrm_nav.io.ros_params import declare_settings
+from lrm_nav.io.inputs import InputGuard
+from lrm_nav.io.lifecycle import ManagedNode
+from lrm_nav.io.ros import LIVE_QOS, OK, NodeStartupError, run_node
 
 
-class TerrainLayerNode(Node):
+class TerrainLayerNode(ManagedNode):
+    SETTINGS = TerrainLayerSettings
+
     def __init__(self):
         super().__init__("terrain_layer")
-        self.status = StatusReporter(self)
+
+    def configure(self, settings: TerrainLayerSettings) -> None:
+        self.segmenter = None
+        labels = None
         try:
-            settings = declare_settings(self, TerrainLayerSettings)
-            self.segmenter = None
-            labels = None
             if settings.label_source == "segformer":
                 from lrm_nav.io.segformer import SegformerSegmenter, SegmenterError
 
@@ -44,28 +45,32 @@ class TerrainLayerNode(Node):
                     raise ValueError(str(err)) from None
                 labels = self.segmenter.id2label
             table = load_cost_table(settings.cost_table or None, labels)
-        except (SettingsError, ValueError, CostTableError) as err:
+        except (ValueError, CostTableError) as err:
             raise NodeStartupError(f"terrain_layer cannot start: {err}") from None
-
         camera = settings.camera
         self.world_frame = camera.window.world_frame
         self.odom_timeout = camera.odom_timeout
         self.stage = TerrainStage(settings, table)
-        self.inputs = CameraInputs(self, self.status, self.stage.cameras, "color" if self.segmenter else "labels",
+        guard = InputGuard(self.status, settings.bounds, self.world_frame)
+        self.inputs = CameraInputs(self, guard, self.stage.cameras, "color" if self.segmenter else "labels",
                                    settings.sync_slop)
-        self.odom = OdomTracker(self, self.status, self.world_frame)
-        self.pub = self.create_publisher(OccupancyGrid, "/lrm/risk/terrain", LIVE_QOS)
-        self.create_timer(1.0 / camera.rate, self._on_timer)
-        self.create_timer(1.0, self.status.publish)
+        self.odom = OdomTracker(self, guard)
+        self.pub = self.publisher(OccupancyGrid, "/lrm/risk/terrain", LIVE_QOS)
+        self.timer(1.0 / camera.rate, self._on_timer)
         where = (f"SegFormer {settings.model_path} on {self.segmenter.device}" if self.segmenter
                  else "segmentation topics")
         self.get_logger().info(f"terrain from {where}, cameras {list(self.stage.cameras)}, {len(table.names)} "
                                "classes")
 
+    def cleanup(self) -> None:
+        self.segmenter = self.stage = None
+
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_timer(self) -> None:
+        if not self.active:
+            return
         now = self._now()
         placed = placed_frames(self.inputs, self.odom, self.status, now, self.odom_timeout, "terrain")
         if not placed:

@@ -15,7 +15,7 @@ import numpy as np
 from lrm_nav.core.camera import Intrinsics, Pose3, rig_cameras, rotation_quaternion
 from lrm_nav.core.grid import FrameSettings
 from lrm_nav.core.settings import CameraRig, nested, setting
-from lrm_nav.core.stack import BaseDriverSettings
+from lrm_nav.core.stack import BaseDriverSettings, LifecycleSettings
 from lrm_nav.sim.cameras import camera_pose, render
 from lrm_nav.sim.chair import SimulatedChair, ground_quaternion
 from lrm_nav.sim.crowd import PERSON_RADIUS, Crowd
@@ -46,6 +46,7 @@ class SimCameraSettings:
 
 @dataclass(frozen=True)
 class FieldSimSettings:
+    lifecycle: LifecycleSettings = nested(LifecycleSettings)
     frame: FrameSettings = nested(FrameSettings)
     layout: str = setting("", "the site's layout YAML; empty: the package's config/field_hospital.yaml")
     seed: int = setting(0, "the trial: terrain patches, slope patches and people are drawn from it")

@@ -11,7 +11,7 @@ from lrm_nav.core.stack import MPPIControllerSettings, TerrainLayerSettings
 
 def test_flat_names_follow_prefixes_and_flattening():
     names = [p.name for p in parameters(MPPIControllerSettings)]
-    assert names[:3] == ["world_frame", "samples", "horizon"]
+    assert names[0] == "autostart" and names.index("samples") + 1 == names.index("horizon")
     assert {"terminal.weight", "heading.weight", "risk.power", "route.enabled", "critics"} <= set(names)
     assert {"route_risk_weight", "route_method", "route_unknown_risk", "use_stamped_cmd_vel"} <= set(names)
     assert len(names) == len(set(names))  # no name twice

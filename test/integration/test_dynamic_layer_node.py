@@ -52,8 +52,9 @@ def test_person_detected_cleared_and_bad_frames_dropped(ros, launch):
     # A depth image in an encoding that is no depth: one error line, dropped, the node lives on.
     scene["encoding"] = "mono8"
     scene["depth"] = np.zeros((10, 20))
-    assert wait_for(lambda: "unsupported encoding 'mono8'" in proc.log(), 10.0), proc.log()
-    assert proc.log().count("unsupported encoding 'mono8'") == 1 and proc.alive()
+    line = "camera/depth/image_raw: refused: image encoding unsupported ('mono8'"
+    assert wait_for(lambda: line in proc.log(), 10.0), proc.log()
+    assert proc.log().count(line) == 1 and proc.alive()
 
 
 def test_static_obstacles_are_not_moving_hazards(ros, launch):

@@ -203,12 +203,14 @@ def test_risk_fusion_node_end_to_end(ros, launch, tmp_path):
         dynamic_pub.publish(wrong_frame)
     odom_pub.publish(odometry("odom"))
     t_bad = time.monotonic()
-    assert wait_for(lambda: "dropped malformed grid" in proc.log() and "expected world_frame" in proc.log(), 5.0)
+    assert wait_for(lambda: "refused: grid data length wrong" in proc.log() and "expected world_frame" in proc.log(),
+                    5.0)
     assert wait_for(lambda: fused[-1][0] > t_bad + 0.5, 5.0)
     assert proc.alive()
     log = proc.log()
-    assert log.count("dropped malformed grid: data has 1149 cells but width*height is 34*34=1156") == 1
-    assert "odom: dropped a message: pose is in frame 'odom'" in log
+    assert log.count("layer dynamic: refused: grid data length wrong (1149 cells of data for 34 x 34)") == 1
+    assert log.count("layer dynamic: refused: grid in the wrong frame (frame 'odom'") == 1
+    assert "odom: refused: odometry pose in the wrong frame (frame 'odom', expected world_frame 'map')" in log
     np.testing.assert_array_equal(grid_array(fused[-1][1]), expected_grid("max"))
 
 
@@ -217,5 +219,5 @@ def test_bad_parameter_is_one_clear_line_and_exit_code_1(launch):
     assert wait_for(lambda: not proc.alive(), 15.0)
     assert proc.returncode() == 1
     log = proc.log()
-    assert "invalid parameter: method must be one of noisy_or, max, log_odds, none, got 'sum'" in log
+    assert log.count("configure failed: method must be one of noisy_or, max, log_odds, none, got 'sum'") == 1
     assert "Traceback" not in log

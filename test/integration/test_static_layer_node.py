@@ -54,7 +54,7 @@ def test_prior_map_keepout_and_cloud_updates(ros, launch, tmp_path):
     assert g[2, 10] == 100 and g[2, 11] == 0 and g[0:4, 4].min() == 100
     # A cloud in another frame is dropped with one line, and the node lives on.
     pub.publish(cloud_from_points(np.zeros((1, 3)), "odom"))
-    assert wait_for(lambda: "dropped a cloud in frame 'odom'" in proc2.log(), 10.0)
+    assert wait_for(lambda: "cloud: refused: cloud in the wrong frame (frame 'odom'" in proc2.log(), 10.0)
     assert proc.alive() and proc2.alive()
 
 

@@ -53,9 +53,10 @@ def test_label_topic_cells_by_hand_and_bad_frames(ros, launch):
 
     # A label image in an encoding that holds no class ids: one error line, frames dropped, node alive.
     state["bad"] = True
-    assert wait_for(lambda: "unsupported encoding 'rgb8'" in proc.log(), 10.0), proc.log()
+    line = "camera/segmentation/image_raw: refused: image encoding unsupported ('rgb8'"
+    assert wait_for(lambda: line in proc.log(), 10.0), proc.log()
     assert proc.alive()
-    assert proc.log().count("unsupported encoding 'rgb8'") == 1
+    assert proc.log().count(line) == 1
 
 
 def test_segformer_forward_pass_feeds_the_layer(ros, launch, tmp_path):

@@ -57,5 +57,5 @@ def test_bad_clouds():
         points_from_cloud(msg)
     msg = cloud_from_points(POINTS, "map")
     msg.data = msg.data[:-4]
-    with pytest.raises(CloudMessageError, match="expected 3 points"):
+    with pytest.raises(CloudMessageError, match="cloud data length wrong"):
         points_from_cloud(msg)

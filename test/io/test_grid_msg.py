@@ -38,13 +38,13 @@ def make_msg(width=2, height=2, data=None, resolution=0.3):
 
 
 def test_wrong_data_length_is_rejected_with_the_reason():
-    with pytest.raises(GridMessageError, match=r"3 cells but width\*height is 2\*2=4"):
+    with pytest.raises(GridMessageError, match=r"grid data length wrong: 3 cells of data for 2 x 2"):
         grid_from_msg(make_msg(data=[0, 0, 0]))
 
 
 @pytest.mark.parametrize("resolution", [0.0, -0.3, math.nan])
 def test_non_positive_resolution_is_rejected(resolution):
-    with pytest.raises(GridMessageError, match="resolution must be positive"):
+    with pytest.raises(GridMessageError, match="grid resolution unusable"):
         grid_from_msg(make_msg(resolution=resolution))
 
 
@@ -63,9 +63,23 @@ def test_tilted_grid_is_rejected():
         grid_from_msg(msg)
 
 
-def test_empty_grid_is_valid():
-    risk, g = grid_from_msg(make_msg(width=0, height=0, data=[]))
-    assert risk.shape == (0, 0)
+@pytest.mark.parametrize("width,height", [(0, 0), (0, 34), (34, 0)])
+def test_an_empty_grid_is_refused(width, height):
+    # 0 == 0 * 0 once passed the length check: a 0 x 0 static grid then replaced the held static map.
+    with pytest.raises(GridMessageError, match="empty grid") as err:
+        grid_from_msg(make_msg(width=width, height=height, data=[]))
+    assert err.value.cause == "empty grid"
+
+
+def test_a_grid_far_finer_than_the_node_is_refused_before_it_is_read():
+    # One cell at 1e-12 m used to be resampled with (34, 34, k, k) samples, k = 3e11: TiB.
+    msg = make_msg(resolution=1e-12)
+    with pytest.raises(GridMessageError, match="grid too fine"):
+        grid_from_msg(msg, node_resolution=0.3)
+    assert grid_from_msg(make_msg(resolution=0.0375), node_resolution=0.3)[0].shape == (2, 2)  # 0.3 / 8: fine
+    big = make_msg(width=3000, height=2000, data=b"")
+    with pytest.raises(GridMessageError, match="grid too large"):
+        grid_from_msg(big)
 
 
 def test_odometry_frame_and_values_are_checked():
@@ -84,15 +98,12 @@ def test_odometry_frame_and_values_are_checked():
         pose_from_odometry(msg, "map")
 
 
-def test_grid_in_frame_and_the_drop_line():
-    from lrm_nav.io.grid_msg import drop_reason, grid_in_frame
+def test_grid_in_frame_refuses_another_frame_with_its_cause():
+    from lrm_nav.io.grid_msg import grid_in_frame
 
     msg = make_msg()
     assert grid_in_frame(msg, "map")[0].shape == (2, 2)
     msg.header.frame_id = "odom"
     with pytest.raises(GridMessageError) as err:
         grid_in_frame(msg, "map")
-    assert drop_reason(err.value) == "dropped a grid in frame 'odom', expected world_frame 'map'"
-    with pytest.raises(GridMessageError) as err:
-        grid_in_frame(make_msg(data=[0]), "map")
-    assert drop_reason(err.value).startswith("dropped malformed grid: data has 1 cells")
+    assert err.value.cause == "grid in the wrong frame" and "frame 'odom', expected world_frame 'map'" in str(err.value)

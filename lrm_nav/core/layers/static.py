@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
+from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.geometry import points_in_polygon
 from lrm_nav.core.grid import LETHAL, GridGeometry
 from lrm_nav.core.settings import setting
@@ -64,6 +65,7 @@ def _polygon_array(polygon) -> np.ndarray:
 
 def static_grid(points: np.ndarray, geometry: GridGeometry, band: StaticSettings) -> np.ndarray:
     """Risk (0, 100 or NaN unknown) of every cell of ``geometry`` from world points (n, 3)."""
+    check_allocation(geometry.width * geometry.height, "a static map")
     risk = np.full(geometry.shape, np.nan, dtype=np.float32)
     if len(points) == 0:
         return risk

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.costmap import FootprintCostMap
@@ -118,8 +119,13 @@ class NavigationController:
         self.optimizer.reset()
 
     def set_precomputed(self, name: str, risk: np.ndarray, geometry: GridGeometry) -> None:
-        """A latched whole map (slope, static) for the route; risk 0..100, NaN unknown."""
-        self.precomputed[name] = (np.asarray(risk, dtype=np.float32), geometry)
+        """A latched whole map (slope, static) for the route; risk 0..100, NaN unknown. ValueError (and
+        nothing replaced) when the maps held together would span more cells than a route search may take."""
+        layers = {**self.precomputed, name: (np.asarray(risk, dtype=np.float32), geometry)}
+        resolution = self.window[1].resolution if self.window is not None else geometry.resolution
+        union = _union_geometry([g for _, g in layers.values()], resolution)
+        check_allocation(union.width * union.height, "the route grid of the precomputed maps")
+        self.precomputed = layers
         self._route_base = None
         self._planned_at = -math.inf
 
@@ -138,16 +144,8 @@ class NavigationController:
     # Route --------------------------------------------------------------------------------------------
     def _base(self):
         if self._route_base is None and self.precomputed:
-            res = self.window[1].resolution
-            xs, ys = [], []
-            for risk, g in self.precomputed.values():
-                corners = np.array([[0, 0], [g.width, 0], [0, g.height], [g.width, g.height]]) * g.resolution
-                c, s = math.cos(g.origin_yaw), math.sin(g.origin_yaw)
-                xs += list(g.origin_x + c * corners[:, 0] - s * corners[:, 1])
-                ys += list(g.origin_y + s * corners[:, 0] + c * corners[:, 1])
             # On the fused window's lattice, so that pasting the window is cell for cell.
-            x0, y0 = math.floor(min(xs) / res) * res, math.floor(min(ys) / res) * res
-            geometry = GridGeometry.covering(x0, y0, max(xs), max(ys), res)
+            geometry = _union_geometry([g for _, g in self.precomputed.values()], self.window[1].resolution)
             names = sorted(self.precomputed)
             stack = np.stack([resample(*self.precomputed[n], geometry) for n in names])
             mu = fuse(stack, self.settings.route.rule, lethal_layers=[n == "static" for n in names])
@@ -238,3 +236,15 @@ class NavigationController:
             return Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: stopping",
                             route=self.route, target=target)
         return Decision(result.command, State.ACTIVE, "tracking the route", result.plan, self.route, target)
+
+
+def _union_geometry(geometries, resolution: float) -> GridGeometry:
+    """The axis-aligned grid at ``resolution``, its origin on that lattice, that covers every geometry."""
+    xs, ys = [], []
+    for g in geometries:
+        corners = np.array([[0, 0], [g.width, 0], [0, g.height], [g.width, g.height]]) * g.resolution
+        c, s = math.cos(g.origin_yaw), math.sin(g.origin_yaw)
+        xs += list(g.origin_x + c * corners[:, 0] - s * corners[:, 1])
+        ys += list(g.origin_y + s * corners[:, 0] + c * corners[:, 1])
+    x0, y0 = math.floor(min(xs) / resolution) * resolution, math.floor(min(ys) / resolution) * resolution
+    return GridGeometry.covering(x0, y0, max(xs), max(ys), resolution)

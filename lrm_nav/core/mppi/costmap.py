@@ -12,6 +12,7 @@ import functools
 
 import numpy as np
 
+from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.q500m import Footprint
@@ -43,6 +44,9 @@ class FootprintCostMap:
         self.geometry = geometry
         self.offsets, self.radius = footprint.circles()
         mu = np.asarray(mu, dtype=np.float32)
+        if mu.shape != geometry.shape or mu.size == 0:
+            raise ValueError(f"the cost map needs cells: risk {mu.shape} on a grid of {geometry.shape}")
+        check_allocation(mu.size * fine_factor(geometry.resolution) ** 2, "the footprint cost map")
         # Unknown cells (NaN) are not known to be safe: off the known map.
         lethal_cells = ~(mu < lethal)
         rows, cols = mu.shape

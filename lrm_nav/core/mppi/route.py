@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.compiled import jit
 from lrm_nav.core.fusion import FusionRule
 from lrm_nav.core.geometry import bilinear_at
@@ -112,6 +113,9 @@ def plan(mu: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
     if geometry.origin_yaw != 0.0:
         raise ValueError("the route grid must be axis-aligned")
     rows, cols = geometry.shape
+    if mu.shape != geometry.shape or mu.size == 0:
+        raise ValueError(f"the route grid needs cells: risk {mu.shape} on a grid of {geometry.shape}")
+    check_allocation(rows * cols, "a route search")
     distance = lethal_distance(mu, geometry.resolution, lethal)
     blocked = distance <= half_width
     risk = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=costs.rule.unknown_risk)
