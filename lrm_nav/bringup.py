@@ -21,6 +21,7 @@ import json
 import math
 import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,7 +163,9 @@ class Bringup:
         for entry in self.spec["nodes"]:
             name = entry.get("name", entry["executable"])
             own = [resolve(entry["params_file"], self.base)] if entry.get("params_file") else []
-            proc = NodeProcess(entry["executable"], params_file=own + shared, params=entry.get("params"),
+            # The lifecycle manager brings every node up, in order.
+            params = {**(entry.get("params") or {}), "autostart": False}
+            proc = NodeProcess(entry["executable"], params_file=own + shared, params=params,
                                log_path=(self.log_dir / f"{name}.log") if self.log_dir else None,
                                stream_prefix=None if self.quiet else f"[{name:<{width}}] ",
                                node_name=entry.get("name"))
@@ -183,9 +186,48 @@ def places_of(spec: dict) -> dict:
     return {k: tuple(v) for k, v in places.items()}
 
 
-def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None) -> tuple[int, list]:
-    """Start the graph, run the missions (if any), stop; returns (exit code, mission results)."""
+class Chaos:
+    """Kills a random layer node every ``period`` (min, max) seconds, as a crash would; the lifecycle
+    manager must stop the chair, restart the node and drive on."""
+
+    LAYERS = ("slope_layer", "static_layer", "terrain_layer", "dynamic_layer")
+
+    def __init__(self, manager, period=(8.0, 15.0), seed=0, say=print):
+        import random
+
+        self.manager = manager
+        self.period = period
+        self.rng = random.Random(seed)
+        self.say = say
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.rng.uniform(*self.period)):
+            if self.manager.holding:
+                continue  # one outage at a time: each stop is then one kill's
+            layers = [n for n, p in self.manager.procs.items() if p.name in self.LAYERS and p.alive()]
+            if not layers:
+                continue
+            name = self.rng.choice(layers)
+            self.say(f"chaos: killing {name}")
+            self.manager.procs[name].kill()
+
+
+def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, chaos: bool = False,
+        chaos_seed: int = 0, outages: list | None = None) -> tuple[int, list]:
+    """Start the graph, bring it up in order, run the missions (if any) while watching it, stop; returns
+    (exit code, mission results). ``chaos``: kill a random layer node every few seconds meanwhile.
+    ``outages``, when given, receives the lifecycle manager's outages (lifecycle_manager.Outage)."""
     from lrm_nav.io.spin import BackgroundNode
+    from lrm_nav.lifecycle_manager import LifecycleManager
 
     spec_path = Path(spec_path)
     spec = yaml.safe_load(spec_path.read_text())
@@ -199,43 +241,59 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None) -> 
     def on_signal(signum, frame):
         stop["now"] = True
 
+    def say(text):
+        print(text, flush=True)
+
     previous = signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     results, code = [], 0
-    harness = None
+    harness = manager = monkey = None
     try:
         bringup.start()
         harness = BackgroundNode("lrm_bringup")
         recorder = recorder_factory(harness.node) if recorder_factory else None
         runner = MissionRunner(harness.node, missions, places_of(spec), spec.get("world_frame", "map"))
+        manager = LifecycleManager(harness, bringup.procs, say)
         names = spec.get("missions") or []
-        died = lambda: bool(bringup.dead())  # noqa: E731
-        if not names:
-            while not stop["now"] and not died():
+        if not manager.bring_up():
+            names, code = [], 1
+        else:
+            manager.start_watching()
+            if chaos:
+                monkey = Chaos(manager, seed=chaos_seed, say=say)
+                monkey.start()
+        failed = lambda: manager.failed is not None  # noqa: E731
+        if not names and not failed():
+            while not stop["now"] and not failed():
                 time.sleep(0.2)
         for name in names:
-            if stop["now"] or died():
+            if stop["now"] or failed():
                 break
             if recorder:
                 recorder.begin(name)
-            result = runner.run(name, lambda: stop["now"] or died())
+            result = runner.run(name, lambda: stop["now"] or failed())
             if recorder:
                 recorder.end(result)
             results.append(result)
-            print(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
-                  f"{result.ended - result.started:.1f} s", flush=True)
+            say(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
+                f"{result.ended - result.started:.1f} s")
             if not result.reached:
                 code = 1
                 break
-        dead = bringup.dead()
-        if dead:
-            print(f"bringup: node(s) died: {', '.join(p.name for p in dead)}", file=sys.stderr, flush=True)
+        if failed():
+            print(f"bringup: {manager.failed}", file=sys.stderr, flush=True)
             code = 1
     finally:
+        if monkey is not None:
+            monkey.stop()
+        if manager is not None:
+            manager.stop_watching()
         if harness is not None:
             harness.close()
         bringup.stop()
         signal.signal(signal.SIGINT, previous)
+    if manager is not None and outages is not None:
+        outages.extend(manager.outages)
     return code, results
 
 

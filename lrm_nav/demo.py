@@ -58,6 +58,8 @@ def main(argv=None) -> int:
     parser.add_argument("--method", default="noisy_or")
     parser.add_argument("--missions", nargs="+", default=["intake", "transfer", "egress"])
     parser.add_argument("--quiet", action="store_true", help="do not stream the nodes' logs")
+    parser.add_argument("--chaos", action="store_true",
+                        help="kill and restart a random layer node every 8-15 s during the missions")
     args = parser.parse_args(argv)
     out = Path(args.out) / "demo"
     out.mkdir(parents=True, exist_ok=True)
@@ -83,7 +85,9 @@ def main(argv=None) -> int:
         return recorders[-1]
 
     start = time.monotonic()
-    code, results = run(spec_path, log_dir=out / "logs", quiet=args.quiet, recorder_factory=recorder)
+    outages: list = []
+    code, results = run(spec_path, log_dir=out / "logs", quiet=args.quiet, recorder_factory=recorder,
+                        chaos=args.chaos, chaos_seed=args.seed, outages=outages)
     for rec in recorders:
         rec.close()
     for name in ("demo.mcap", "metadata.yaml"):
@@ -97,8 +101,13 @@ def main(argv=None) -> int:
     for r in rows:
         lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
                      f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} |")
+    if outages:
+        lines += ["", "Outages (a node lost; the chair held until every node was active again):", "",
+                  "| node | why | chair held (s) |", "| --- | --- | --- |"]
+        lines += [f"| {o.node} | {o.why} | {'not restored' if o.held is None else f'{o.held:.1f}'} |" for o in outages]
     table = "\n".join(lines)
-    (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}\n\n{table}\n")
+    (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}"
+                                    f"{' (chaos)' if args.chaos else ''}\n\n{table}\n")
     (out / "summary.json").write_text(json.dumps(rows, indent=2))
     print(table)
     print(f"demo: {len(results)} mission(s) in {time.monotonic() - start:.0f} s; wrote {', '.join(images)}, "

@@ -75,6 +75,25 @@ fails when this file is out of date.
   32FC1 metres; 0, NaN and inf are no return), `<ns>/color/camera_info`, and optionally
   `<ns>/segmentation/image_raw` (mono8 or mono16 ADE20K class ids, as a simulator's segmentation camera
   gives them).
+- Input bounds: every node refuses, with one log line per cause (not per message) and a WARN on
+  `/diagnostics`, and without replacing what it holds: a grid with width or height 0, a data length
+  other than width x height, more than `max_grid_cells` cells, a resolution not finite or finer than
+  `min_resolution_ratio` x the node's own `resolution`, an origin not finite, beyond `max_coordinate` or
+  not planar, cell values outside -1..100; a pose, goal or twist with a non-finite field or beyond
+  `max_coordinate`, a goal farther than `max_goal_distance` from the chair, odometry faster than
+  `max_odom_speed` / `max_odom_yaw_rate`; images and clouds of an unknown encoding or layout, or larger
+  than `max_image_pixels` / `max_cloud_points`. A refused input never counts as fresh: a layer that
+  sends only refused grids goes stale.
+- Lifecycle: every node is a managed node (`rclpy.lifecycle`): `configure` reads and validates the
+  parameters and loads files and models, `activate` starts publishing, `deactivate` stops it (the
+  controller sends one zero `Twist` first), `cleanup` frees what configure loaded. With `autostart`
+  (default true) a node configures and activates itself at start; otherwise it waits for
+  `<node>/change_state`. A parameter not marked "may change while running" is read at configure: while
+  the node is configured a change to it is refused. `lrm_nav_bringup` is the lifecycle manager: it
+  starts every node with `autostart: false`, brings them up in order (layers, fusion, controller, base),
+  watches each (process alive, `<node>/get_state` active), and on a node's death or failed transition
+  deactivates `mppi_controller` (the chair stops), says which node and why, restarts a dead node, and
+  reactivates the controller once every node is active again.
 - Parameters come from YAML files in `config/` in the standard `node_name: ros__parameters:` form: each
   node's own file (`<node>.yaml`; `q500m.yaml` for `q500m_base`), then the shared hardware files
   `camera_rig.yaml` (the cameras) and `q500m_envelope.yaml` (the chair's envelope), both `/**` sections

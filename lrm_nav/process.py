@@ -46,6 +46,7 @@ class NodeProcess:
             args += ["-p", f"{key}:={_param_text(value)}"]
         if node_name:
             args += ["-r", f"__node:={node_name}"]
+        self.node_name = node_name
         args += list(ros_args or [])
         self.args = args
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
@@ -54,10 +55,10 @@ class NodeProcess:
         self._log_file = None
         self._interrupted = False
 
-    def start(self) -> NodeProcess:
+    def start(self, append: bool = False) -> NodeProcess:
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
-            self._log_file = open(self.log_path, "wb")
+            self._log_file = open(self.log_path, "ab" if append else "wb")
         out = subprocess.PIPE if self.stream_prefix is not None else self._log_file
         self.proc = subprocess.Popen(self.args, env=self.env, stdout=out, stderr=subprocess.STDOUT,
                                      start_new_session=True)
@@ -73,6 +74,24 @@ class NodeProcess:
                 self._log_file.flush()
             sys.stdout.write(f"{self.stream_prefix}{line.decode(errors='replace')}")
             sys.stdout.flush()
+
+    def restart(self) -> NodeProcess:
+        """Start the node again (after it died), its log continued."""
+        if self.alive():
+            raise RuntimeError(f"{self.name} is still running")
+        if self.stream_prefix is not None and getattr(self, "_reader", None) is not None:
+            self._reader.join(timeout=2.0)
+        if self._log_file is not None:
+            self._log_file.close()
+            self._log_file = None
+        self._interrupted = False
+        return self.start(append=True)
+
+    def kill(self) -> None:
+        """SIGKILL, as a crash would end it (the chaos run)."""
+        if self.alive():
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            self.proc.wait()
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
