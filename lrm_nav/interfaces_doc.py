@@ -82,7 +82,8 @@ fails when this file is out of date.
   not planar, cell values outside -1..100; a pose, goal or twist with a non-finite field or beyond
   `max_coordinate`, a goal farther than `max_goal_distance` from the chair, odometry faster than
   `max_odom_speed` / `max_odom_yaw_rate`; images and clouds of an unknown encoding or layout, or larger
-  than `max_image_pixels` / `max_cloud_points`. A refused input never counts as fresh: a layer that
+  than `max_image_pixels` / `max_cloud_points`, a cloud with no finite point (it would replace the map's
+  obstacles with none). A refused input never counts as fresh: a layer that
   sends only refused grids goes stale.
 - Lifecycle: every node is a managed node (`rclpy.lifecycle`): `configure` reads and validates the
   parameters and loads files and models, `activate` starts publishing, `deactivate` stops it (the

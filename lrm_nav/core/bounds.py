@@ -117,6 +117,17 @@ class InputBounds:
 # What core functions that allocate by their inputs' size keep to, whatever called them: well above any
 # grid a node accepts, far below what would exhaust a machine.
 MAX_CORE_CELLS = 64_000_000
+# Rollouts are float32: beyond this many metres from the origin a 1 cm step is lost in rounding, and far
+# beyond it distances overflow to inf and every rollout's cost to NaN.
+MAX_CORE_COORDINATE = 1.0e7
+
+
+def check_coordinates(values, what: str) -> None:
+    """Raise ValueError for a point a core function cannot compute with: not finite, or farther from the
+    origin than ``MAX_CORE_COORDINATE``."""
+    values = tuple(float(v) for v in values)
+    if not all(math.isfinite(v) for v in values) or max(abs(v) for v in values) > MAX_CORE_COORDINATE:
+        raise ValueError(f"{what} {values} is not finite or is more than {MAX_CORE_COORDINATE:g} m from the origin")
 
 
 def check_allocation(cells: int, what: str) -> None:

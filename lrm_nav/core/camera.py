@@ -162,7 +162,7 @@ class DepthCamera:
         """
         rx, ry = self.optical_rays(intrinsics)
         with np.errstate(invalid="ignore"):
-            d = np.where(depth_m > 0, depth_m, np.nan).astype(np.float32)
+            d = np.where((depth_m > 0) & np.isfinite(depth_m), depth_m, np.nan).astype(np.float32)
         pose = base_in_world @ Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)
         r = pose.rotation.astype(np.float32)
 
@@ -170,10 +170,10 @@ class DepthCamera:
             return d * (r[i, 0] * rx + r[i, 1] * ry + r[i, 2])  # relative to the camera: enough for differences
 
         x, y, z = world(0), world(1), world(2)
-        rise = np.abs(z[2:] - z[:-2])
-        run = np.hypot(x[2:] - x[:-2], y[2:] - y[:-2])
         steep = np.zeros(d.shape, dtype=bool)
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore"):  # no depth (NaN) or inf - inf: no evidence, not steep
+            rise = np.abs(z[2:] - z[:-2])
+            run = np.hypot(x[2:] - x[:-2], y[2:] - y[:-2])
             steep[1:-1] = rise > np.float32(np.tan(max_ground_angle)) * run
         return steep
 

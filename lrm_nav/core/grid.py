@@ -173,9 +173,14 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
     """Resample a float risk grid (NaN unknown) from ``src`` onto ``dst``; cells off the source are NaN.
 
     Same lattice: a copy. Otherwise each destination cell is sampled at k x k
-    points spread over it (k = ceil(dst.resolution / src.resolution)) and takes
-    the highest known value among them, so that shrinking a fine grid onto a
-    coarse window never loses a small obstacle; NaN only where no sample is known.
+    points spread over it and takes the highest known value among them, so that
+    shrinking a fine grid onto a coarse window never loses a small obstacle; NaN
+    only where no sample is known. The samples form one lattice of spacing
+    dst.resolution / k; k is chosen so that every source cell holds one: spacing
+    below a source cell's side when the grids are aligned (below, not equal: samples
+    spaced exactly one side apart can fall on both edges of a cell and round out of
+    it on both), below side / sqrt(2) when the source is turned against the
+    destination (a turned square of side s only surely holds a lattice point that close).
     """
     if data.shape != src.shape:
         raise ValueError(f"data shape {data.shape} does not match the grid geometry {src.shape}")
@@ -192,7 +197,9 @@ def resample(data: np.ndarray, src: GridGeometry, dst: GridGeometry) -> np.ndarr
         if r0 < r1 and c0 < c1:
             out[r0:r1, c0:c1] = data[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
         return out
-    k = max(1, int(math.ceil(dst.resolution / src.resolution - 1e-6)))
+    turn = (src.origin_yaw - dst.origin_yaw) % (math.pi / 2)
+    aligned = min(turn, math.pi / 2 - turn) < 1e-6
+    k = int(math.floor(dst.resolution / src.resolution * (1.0 if aligned else math.sqrt(2.0)) + 1e-6)) + 1
     # Each destination cell takes k x k samples: a source far finer than the destination costs k squared.
     check_allocation(dst.width * dst.height * k * k, f"resampling a {src.resolution:g} m grid onto {dst.resolution:g} m")
     # Sub-sample offsets inside a destination cell, in cells: (i + 0.5) / k - 0.5 around the centre.

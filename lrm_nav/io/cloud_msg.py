@@ -56,7 +56,11 @@ def points_from_cloud(msg: PointCloud2, bounds: InputBounds = _DEFAULT_BOUNDS) -
         raw = np.ascontiguousarray(raw).reshape(-1)
     table = raw.view(dtype)
     xyz = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)
-    return xyz[np.isfinite(xyz).all(axis=1)]
+    finite = np.isfinite(xyz).all(axis=1)
+    if not finite.any():
+        # A cloud replaces the one before it: one of nothing but NaN would wipe its obstacles off the map.
+        raise CloudMessageError("cloud has no finite points", f"all {count} points hold NaN or infinite values")
+    return xyz[finite]
 
 
 def cloud_from_points(points: np.ndarray, frame_id: str, stamp=None) -> PointCloud2:

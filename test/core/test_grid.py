@@ -120,3 +120,19 @@ def test_resample_whole_cell_shift_matches_sampling_at_cell_centres(shift):
     dst = GridGeometry(0.3, 12, 9, -3.0 + 0.3 * shift[0], 1.5 + 0.3 * shift[1])
     x, y = dst.cell_centers()
     np.testing.assert_array_equal(resample(data, src, dst), sample(data, src, x, y))
+
+
+@pytest.mark.parametrize("source", [
+    # Found by the property test: a 0.15 m grid turned 0.7 rad against the window; k = 2 samples per
+    # window cell, spaced one source cell apart, passed beside the lethal cell's diamond.
+    GridGeometry(0.15, 6, 6, 1.0, 0.0, 0.7),
+    # A 0.05 m grid whose cell edges fall on the samples (0.3 / 0.05 rounds to 5.999...: k was 6, one
+    # spacing a cell wide, and both edge samples rounded out of the lethal cell).
+    GridGeometry(0.05, 4, 4, 0.0, 0.125),
+])
+def test_resampling_keeps_a_lone_lethal_cell_whatever_the_lattices(source):
+    risk = np.full(source.shape, np.nan, np.float32)
+    row, col = (0, 2) if source.origin_yaw else (3, 3)
+    risk[row, col] = 100.0
+    out = resample(risk, source, GridGeometry.rolling_window(0.0, 0.0, 6.0, 0.3))
+    assert (out == 100.0).sum() >= 1

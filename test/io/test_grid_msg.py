@@ -8,7 +8,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.io.grid_msg import GridMessageError, grid_from_msg, msg_from_grid
-from lrm_nav.io.pose_msg import PoseMessageError, pose_from_odometry
+from lrm_nav.io.pose_msg import PoseMessageError, goal_from_msg, odometry_from_msg, pose_from_odometry
 
 
 def test_round_trip_keeps_values_unknowns_and_geometry():
@@ -107,3 +107,33 @@ def test_grid_in_frame_refuses_another_frame_with_its_cause():
     with pytest.raises(GridMessageError) as err:
         grid_in_frame(msg, "map")
     assert err.value.cause == "grid in the wrong frame" and "frame 'odom', expected world_frame 'map'" in str(err.value)
+
+
+def test_odometry_faster_than_twice_the_envelope_is_refused():
+    # A twist of 1e6 m/s was taken as MPPI's start speed.
+    msg = Odometry()
+    msg.header.frame_id = "map"
+    msg.pose.pose.orientation.w = 1.0
+    msg.twist.twist.linear.x = 1.2
+    assert odometry_from_msg(msg, "map")[1] == (1.2, 0.0)
+    msg.twist.twist.linear.x = 1e6
+    with pytest.raises(PoseMessageError) as err:
+        odometry_from_msg(msg, "map")
+    assert err.value.cause == "odometry speed beyond the envelope"
+
+
+@pytest.mark.parametrize("x,chair,cause", [(1e300, None, "goal too far"), (5000.0, (0.0, 0.0), "goal too far"),
+                                           (math.inf, None, "goal not finite")])
+def test_a_goal_too_far_to_plan_for_is_refused(x, chair, cause):
+    # A goal 1e300 m away made every rollout's terminal cost NaN: zero commands while "tracking the route".
+    from geometry_msgs.msg import PoseStamped
+
+    msg = PoseStamped()
+    msg.header.frame_id = "map"
+    msg.pose.orientation.w = 1.0
+    msg.pose.position.x = 900.0
+    assert goal_from_msg(msg, "map", chair=(0.0, 0.0))[0] == 900.0
+    msg.pose.position.x = x
+    with pytest.raises(PoseMessageError) as err:
+        goal_from_msg(msg, "map", chair=chair)
+    assert err.value.cause == cause

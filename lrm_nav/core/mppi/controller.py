@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lrm_nav.core.bounds import check_allocation
+from lrm_nav.core.bounds import check_allocation, check_coordinates
 from lrm_nav.core.fusion import fuse
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.costmap import FootprintCostMap
@@ -108,6 +108,9 @@ class NavigationController:
 
     # Inputs -------------------------------------------------------------------------------------------
     def set_goal(self, x: float, y: float, yaw: float = 0.0) -> None:
+        """A new goal; ValueError (and the old goal kept) for one that is not finite or too far to compute
+        with (a goal 1e300 m away made every rollout's terminal cost NaN)."""
+        check_coordinates((x, y, yaw), "goal")
         self.goal = (float(x), float(y), float(yaw))
         self.route = None
         self._planned_at = -math.inf
@@ -120,7 +123,10 @@ class NavigationController:
 
     def set_precomputed(self, name: str, risk: np.ndarray, geometry: GridGeometry) -> None:
         """A latched whole map (slope, static) for the route; risk 0..100, NaN unknown. ValueError (and
-        nothing replaced) when the maps held together would span more cells than a route search may take."""
+        nothing replaced) for an empty map, or when the maps held together would span more cells than a route
+        search may take."""
+        if geometry.width * geometry.height == 0:
+            raise ValueError(f"an empty {name} map ({geometry.width} x {geometry.height} cells)")
         layers = {**self.precomputed, name: (np.asarray(risk, dtype=np.float32), geometry)}
         resolution = self.window[1].resolution if self.window is not None else geometry.resolution
         union = _union_geometry([g for _, g in layers.values()], resolution)
@@ -130,10 +136,13 @@ class NavigationController:
         self._planned_at = -math.inf
 
     def set_fused(self, mu: np.ndarray, geometry: GridGeometry) -> None:
-        """The newest fused window (mu 0..1; NaN unknown)."""
+        """The newest fused window (mu 0..1; NaN unknown). ValueError (and the held window kept) for an empty
+        one or one whose shape is not its geometry's."""
         mu = np.asarray(mu, dtype=np.float32)
         if mu.shape != geometry.shape:
             raise ValueError(f"fused map of {mu.shape} cells on a grid of {geometry.shape}")
+        if mu.size == 0:
+            raise ValueError(f"an empty fused map ({geometry.width} x {geometry.height} cells)")
         if self.window is not None and self.window[1] == geometry and np.array_equal(self.window[0], mu,
                                                                                        equal_nan=True):
             return  # the same map again: keep the prepared cost map

@@ -151,7 +151,8 @@ class MPPIOptimizer:
             start_hits = int(costmap.outline_hits(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
         costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits, route,
                                             cost_to_go)
-        free = ~collision
+        # A rollout whose cost is not a number (inputs beyond what float32 holds) is no better than a collision.
+        free = ~collision & np.isfinite(costs)
         if not free.any():
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
