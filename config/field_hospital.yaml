@@ -34,3 +34,6 @@ slope_patch_radius: [1.5, 3.0]
 slope_patch_max_deg: [4.0, 25.0]   # steepest slope of a patch: across the tiers
 people: 4
 people_speed: [0.8, 1.3]
+# People placed by hand, beside the drawn ones (none here; a test puts one across the chair's path):
+# walkers: [{waypoints: [[x, y], ...], speed: m/s, phase: m along the route at t = 0,
+#            kind: attentive | late | never (omitted: drawn with crowd.attentive_fraction)}]

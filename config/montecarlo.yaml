@@ -7,7 +7,7 @@ study:
   seed: 0
   speed_for_timeout: 0.25         # m/s: a run times out after its shortest path at this speed, plus
   timeout_margin: 30.0            # s
-  stuck_seconds: 25.0             # no stuck_distance of progress in this long: stuck
+  stuck_seconds: 90.0             # no stuck_distance of progress in this long: stuck (a backstop)
   stuck_distance: 0.3             # m
   high_risk: 0.3                  # ground-truth risk above this is a high-risk zone (the paper's threshold)
 # Node parameters the study changes, as in their params files.

@@ -10,5 +10,7 @@ risk_fusion:
     stale_timeout: 1.0      # s; a live layer older than this stops the fused map
     required_layers: [slope, terrain, static, dynamic]
     unknown_risk: 0.0       # risk (0..1) counted for never-observed cells
-    # log_odds clamp: logit(0.01) = -4.6; a smaller eps only makes a zero layer a stronger veto.
-    log_odds_eps: 0.01
+    # log_odds: evidence against the prior p0 (a layer at or below it adds nothing), each layer at most
+    # 1 - eps so its logit stays finite.
+    log_odds_prior: 0.01
+    log_odds_eps: 0.001

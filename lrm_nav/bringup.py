@@ -52,6 +52,7 @@ class MissionResult:
     goals_reached: int = 0
     path: list = field(default_factory=list)  # (t, x, y, yaw)
     goals: list = field(default_factory=list)  # (x, y) of each goal
+    recoveries: list = field(default_factory=list)  # each recovery step the controller reported, in order
 
 
 class MissionRunner:
@@ -106,6 +107,7 @@ class MissionRunner:
         result = MissionResult(name, False, "", start, start, goals=goals)
         for i, (gx, gy) in enumerate(goals):
             self.status.clear()
+            seen = 0  # statuses looked through for recovery steps
             sent_at = 0.0
             on_progress(f"mission {name}: goal {i + 1}/{len(goals)} -> ({gx:.1f}, {gy:.1f})")
             told_at = time.monotonic()
@@ -123,8 +125,17 @@ class MissionRunner:
                     result.reason = "stopped"
                     result.ended = now
                     return result
+                # Every recovery step the controller takes is said once, so no stop goes unexplained.
+                while seen < len(self.status):
+                    status = self.status[seen]
+                    seen += 1
+                    if status.get("state") == "stalled" and (not result.recoveries or
+                                                            result.recoveries[-1] != status["reason"]):
+                        result.recoveries.append(status["reason"])
+                        on_progress(f"mission {name}: goal {i + 1}/{len(goals)}: {status['reason']}")
                 if now > deadline:
-                    result.reason = f"timed out after {mission.get('timeout')} s"
+                    last = self.status[-1]["reason"] if self.status else "no status from the controller"
+                    result.reason = f"timed out after {mission.get('timeout')} s (last status: {last})"
                     result.ended = now
                     return result
                 latest = self.status[-1] if self.status else None

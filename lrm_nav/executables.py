@@ -5,6 +5,7 @@ generated from it (``scripts/interfaces_doc``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from dataclasses import dataclass
 
@@ -32,6 +33,9 @@ QOS = {
     "latched": "reliable, transient local, keep last 1 (like map_server: a late subscriber still gets the map)",
     "live": "reliable, volatile, keep last 5",
     "sensor_data": "best effort, volatile, keep last 5 (rclpy's qos_profile_sensor_data)",
+    "images": "reliable, volatile, keep last 2: camera images as the RealSense and Orbbec drivers publish them",
+    "image_qos": "the camera layers' parameter `image_qos`: `images` when reliable (the default), `sensor_data` "
+                 "(best effort) for a best-effort source",
     "default": "reliable, volatile, keep last 10",
 }
 
@@ -61,6 +65,13 @@ class Topic:
         return f"{name} set" if value is None else f"{name}: {str(value).lower() if isinstance(value, bool) else value}"
 
 
+def resolved(topic: Topic, values: dict) -> Topic:
+    """``topic`` with a QoS that a parameter picks (``image_qos``) replaced by the profile it picks."""
+    if topic.qos == "image_qos":
+        return dataclasses.replace(topic, qos="images" if values["image_qos"] == "reliable" else "sensor_data")
+    return topic
+
+
 def topics_of(executable: str, values: dict) -> list[tuple[str, Topic]]:
     """(resolved name, topic) of every topic ``executable`` has with parameters ``values``: each camera
     namespace for ``<ns>``, the parameter's value for ``<parameter>`` (absolute names, as in the ROS graph);
@@ -69,6 +80,7 @@ def topics_of(executable: str, values: dict) -> list[tuple[str, Topic]]:
     for topic in TOPICS[executable]:
         if not topic.applies(values) or topic.name.startswith("<every"):
             continue
+        topic = resolved(topic, values)
         if topic.name.startswith("<ns>"):
             out += [("/" + ns.strip("/") + topic.name[4:], topic) for ns in values["cameras"]]
         elif topic.name.startswith("/<node>"):
@@ -90,9 +102,9 @@ def _diagnostics() -> list[Topic]:
 
 _ODOM_IN = Topic("/odom", "nav_msgs/msg/Odometry", "sensor_data", "in", "the chair's pose (frame world_frame)")
 _CAMERA_IN = [
-    Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in",
+    Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "image_qos", "in",
           "depth aligned to colour: 16UC1 mm or 32FC1 m; 0, NaN, inf: no return"),
-    Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "sensor_data", "in", "the pinhole intrinsics"),
+    Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "image_qos", "in", "the pinhole intrinsics"),
 ]
 
 TOPICS = {
@@ -107,9 +119,9 @@ TOPICS = {
         *_diagnostics()],
     "terrain_layer": [
         *_CAMERA_IN,
-        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in",
+        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "image_qos", "in",
               "ADE20K class ids, mono8 or mono16", when=("label_source", "topic")),
-        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "sensor_data", "in", "colour, rgb8 or bgr8",
+        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "image_qos", "in", "colour, rgb8 or bgr8",
               when=("label_source", "segformer")),
         _ODOM_IN,
         Topic("/lrm/risk/terrain", "nav_msgs/msg/OccupancyGrid", "live", "out",
@@ -144,7 +156,7 @@ TOPICS = {
         Topic("/lrm/mppi/plan", "nav_msgs/msg/Path", "live", "out", "the optimal rollout"),
         Topic("/lrm/route", "nav_msgs/msg/Path", "live", "out", "the global route MPPI tracks"),
         Topic("/lrm/mission/status", "std_msgs/msg/String", "live", "out",
-              "JSON: mission, goal, state (active, reached, aborted), reason; on change and at 1 Hz"),
+              "JSON: mission, goal, state (active, stalled, reached, aborted), reason; on change and at 1 Hz"),
         *_diagnostics()],
     "q500m_base": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands, clamped to the envelope",
@@ -159,10 +171,10 @@ TOPICS = {
     "field_sim": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in", "commands to the simulated chair"),
         Topic("/odom", "nav_msgs/msg/Odometry", "live", "out", "the simulated chair's pose at odom_rate"),
-        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "rgb8"),
-        Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "16UC1 millimetres"),
-        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "sensor_data", "out", "mono8 ADE20K ids"),
-        Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "sensor_data", "out", "intrinsics"),
+        Topic("<ns>/color/image_raw", "sensor_msgs/msg/Image", "images", "out", "rgb8"),
+        Topic("<ns>/depth/image_raw", "sensor_msgs/msg/Image", "images", "out", "16UC1 millimetres"),
+        Topic("<ns>/segmentation/image_raw", "sensor_msgs/msg/Image", "images", "out", "mono8 ADE20K ids"),
+        Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "images", "out", "intrinsics"),
         Topic("/lrm/sim/people", "geometry_msgs/msg/PoseArray", "live", "out", "ground truth: the people"),
         Topic("/lrm/sim/contacts", "std_msgs/msg/Int32", "live", "out", "ground truth: contact events so far"),
         Topic("/lrm/sim/clearance", "std_msgs/msg/Float32", "live", "out",

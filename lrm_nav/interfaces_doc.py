@@ -57,7 +57,7 @@ fails when this file is out of date.
   | --- | --- |
   | `noisy_or` (default) | 1 - prod_i (1 - mu_i) |
   | `max` | max_i mu_i (the Nav2 layered-costmap default) |
-  | `log_odds` | sigmoid(sum_i logit(m_i)), m_i = mu_i clamped to [`log_odds_eps`, 1 - `log_odds_eps`] |
+  | `log_odds` | Bayesian evidence against a common prior p0 = `log_odds_prior`: sigmoid(l0 + sum_i (logit(m_i) - l0)), l0 = logit(p0), m_i = mu_i clamped to [p0, 1 - `log_odds_eps`]: a layer at or below the prior adds no evidence, one hazard alone comes out as itself, agreeing hazards reinforce each other |
   | `none` | 0 everywhere (the risk-unaware baseline) |
 
   Under every method a cell where the static or dynamic layer is lethal (100) stays 100. Unknown cells

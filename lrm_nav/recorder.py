@@ -104,7 +104,7 @@ class MissionRecorder:
             "mission": result.name, "reached": result.reached, "time_s": round(result.ended - result.started, 1),
             "path_m": round(length, 2), "min_clearance_m": round(self.clearance, 2) if math.isfinite(self.clearance) else None,
             "peak_fused_risk": round(self.fused_at_chair, 2), "collisions": self.contacts - self._contacts0,
-            "reason": result.reason})
+            "stalls": stall_count(result.recoveries), "recoveries": list(result.recoveries), "reason": result.reason})
         self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
 
     def close(self) -> None:
@@ -153,3 +153,12 @@ def mission_picture(path: Path, name: str, mosaic: dict, site: GridGeometry, wal
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
+
+
+def stall_count(recoveries) -> int:
+    """How many recovery sequences a mission's recovery steps ("stalled (...): recovery N: step") belong
+    to: one more each time the sequence number changes."""
+    import re
+
+    numbers = [m.group(1) for m in (re.search(r"recovery (\d+):", r) for r in recoveries) if m]
+    return sum(1 for i, n in enumerate(numbers) if i == 0 or n != numbers[i - 1])

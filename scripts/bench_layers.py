@@ -1,17 +1,22 @@
-"""Benchmark of the camera layers: back-projection of a 640x480 RGB-D frame, and SegFormer per frame.
+"""Benchmark of the camera layers: the whole terrain update per frame, torch against ONNX Runtime (fp32 and
+int8), one and two cameras; the dynamic layer's frame; and the rate terrain_layer reaches as a process
+fed 640 x 480 frames over DDS.
 
-SegFormer-B0 (256x320 input) and -B2 (512x512) are built from their published
-architectures (SegformerConfig) with random weights: no weights can be
-downloaded here, and the time of a forward pass does not depend on them. Each
-number is printed beside its target and beside a reference run (the paper's
-15 Hz budget, 66.7 ms per frame). Run through scripts/bench_layers.
+SegFormer-B0 (256 x 320 input) and -B2 (512 x 512) are built from their published architectures
+(SegformerConfig) with random weights, exported through scripts/export_segformer's code: no weights can
+be downloaded here, and the time of a forward pass does not depend on them. Each number is printed beside
+its target and the paper's 15 Hz budget. Run through scripts/bench_layers.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
 
@@ -30,7 +35,7 @@ ARCHITECTURES = {  # SegFormer's published encoder sizes (mit-b0, mit-b2)
 
 
 def scene_frame():
-    """A 640x480 frame of a seat-rail camera looking at flat ground and a person, ~85% valid depth."""
+    """A 640x480 frame of a seat-rail camera looking at flat ground and a person, ~75% valid depth."""
     k = Intrinsics(380.0, 380.0, 319.5, 239.5, 640, 480)
     pitch = 0.35
     camera = DepthCamera(Pose3.from_xyz_rpy([0.3, 0.0, 0.6], [0.0, pitch, 0.0]))
@@ -47,61 +52,173 @@ def scene_frame():
     return camera, k, depth, labels
 
 
-def bench_back_projection(repeats: int) -> None:
+def line(name: str, ms: float, target_ms: float | None = None) -> str:
+    met = "" if target_ms is None else f"   target < {target_ms:g} ms ({'met' if ms < target_ms else 'MISSED'})"
+    return f"  {name:<52} median {ms:7.2f} ms{met}   15 Hz budget {BUDGET_MS:.1f} ms, x{BUDGET_MS / ms:.1f}"
+
+
+def bench_frames(repeats: int) -> None:
+    """The geometry of one 640x480 frame in each camera layer (no segmentation)."""
     camera, k, depth, labels = scene_frame()
     table = CostTable(["c"] * 150, np.full(150, 100.0, np.float32))
     stack = load_stack()  # the shipped config's layers
     terrain = TerrainMapper(table, stack.terrain.camera.window, stack.terrain.terrain)
     dynamic = DynamicMapper(stack.dynamic.camera.window, stack.dynamic.dynamic)
     pose = Pose3.planar(1.0, 2.0, 0.3)
-    valid = np.isfinite(depth).mean()
-    t_back = median_ms(lambda: camera.back_project(depth, k, pose, stack.terrain.terrain.depth), repeats)
-    t_terrain = median_ms(lambda: terrain.add_frame(camera, labels, depth, k, pose, 0.0), repeats)
-    t_dynamic = median_ms(lambda: dynamic.add_frame(camera, depth, k, pose, 0.0), repeats)
-    print(f"640x480 frame, {100 * valid:.0f}% valid depth:")
-    for name, ms in (("back-projection to world points", t_back), ("terrain frame into the window", t_terrain),
-                     ("dynamic frame (with see-through rays)", t_dynamic)):
-        print(f"  {name:<40} median {ms:7.2f} ms   target < 5 ms ({'met' if ms < 5 else 'MISSED'})   "
-              f"15 Hz budget {BUDGET_MS:.1f} ms, x{BUDGET_MS / ms:.0f} inside it")
-    return t_terrain
+    print(f"640x480 frame, {100 * np.isfinite(depth).mean():.0f}% valid depth:")
+    print(line("back-projection to world points", median_ms(
+        lambda: camera.back_project(depth, k, pose, stack.terrain.terrain.depth), repeats)))
+    print(line("terrain frame into the window (class ids)", median_ms(
+        lambda: terrain.add_frame(camera, labels, depth, k, pose, 0.0), repeats), 5.0))
+    print(line("dynamic frame (with see-through rays)", median_ms(
+        lambda: dynamic.add_frame(camera, depth, k, pose, 0.0), repeats), 5.0))
 
 
-def bench_segformer(name: str, input_size, repeats: int, device: str, terrain_ms: float) -> None:
+def build_models(name: str, input_size, folder: Path, int8: bool) -> dict:
+    """SegFormer-<name> with random weights: the Hugging Face folder, its ONNX export and (int8) quantised copy."""
     import torch
     from transformers import SegformerConfig, SegformerForSemanticSegmentation
 
+    from lrm_nav.io.segformer import export_onnx, quantize_int8
+
+    config = SegformerConfig(num_labels=150, id2label={i: f"class{i}" for i in range(150)}, **ARCHITECTURES[name])
+    torch.manual_seed(0)
+    hf = folder / name
+    SegformerForSemanticSegmentation(config).save_pretrained(hf)
+    (hf / "preprocessor_config.json").write_text(json.dumps({
+        "size": {"height": input_size[0], "width": input_size[1]},
+        "image_mean": [0.485, 0.456, 0.406], "image_std": [0.229, 0.224, 0.225]}))
+    models = {"torch": hf, "onnxruntime fp32": export_onnx(hf, folder / f"{name}.onnx")}
+    if int8:
+        models["onnxruntime int8"] = quantize_int8(models["onnxruntime fp32"], folder / f"{name}.int8.onnx")
+    return models
+
+
+def bench_terrain_update(name: str, input_size, repeats: int, device: str, folder: Path, int8: bool) -> None:
+    """The whole terrain update per frame: decode the messages, preprocess, segment, back-project into the
+    window; each backend, one camera and two batched."""
+    from lrm_nav.io.image_msg import color_from_msg, depth_from_msg, image_msg
     from lrm_nav.io.segformer import SegformerSegmenter
 
-    config = SegformerConfig(num_labels=150, **ARCHITECTURES[name])
-    with tempfile.TemporaryDirectory() as folder:
-        torch.manual_seed(0)
-        SegformerForSemanticSegmentation(config).save_pretrained(folder)
-        seg = SegformerSegmenter(folder, device=device, input_size=input_size)
-    image = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
-    sync = torch.cuda.synchronize if seg.device.startswith("cuda") else (lambda: None)
+    camera, k, depth, _ = scene_frame()
+    rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    color_msg = image_msg(rgb, "rgb8")
+    depth_msg = image_msg(np.nan_to_num(depth * 1000.0).round(), "16UC1")
+    stack = load_stack()
+    table = CostTable([f"class{i}" for i in range(150)], np.linspace(0, 100, 150, dtype=np.float32))
+    mapper = TerrainMapper(table, stack.terrain.camera.window, stack.terrain.terrain)
+    pose = Pose3.planar(1.0, 2.0, 0.3)
+    models = build_models(name, input_size, folder, int8)
+    print(f"\nterrain update per frame, SegFormer-{name} {input_size[0]}x{input_size[1]}, 640x480 frames "
+          f"({os.cpu_count()} cores):")
+    print(f"  {'backend':<22}{'cameras':>8}{'decode':>9}{'preproc':>9}{'segment':>9}{'window':>9}{'total':>9}"
+          f"{'rate':>9}   target")
+    for label, path in models.items():
+        seg = SegformerSegmenter(path, device, "torch" if label == "torch" else "onnxruntime")
+        for cameras, target_hz in ((1, 15.0), (2, 10.0)):
+            images = [rgb] * cameras
+            t_decode = median_ms(lambda: [(color_from_msg(color_msg), depth_from_msg(depth_msg))
+                                          for _ in range(cameras)], repeats)
+            pixels = seg.preprocess(images)
+            t_pre = median_ms(lambda: seg.preprocess(images), repeats)
+            t_seg = median_ms(lambda: seg.model.logits(pixels), repeats)
+            scores = seg.segment(images)
+            t_window = median_ms(lambda: [mapper.add_frame(camera, s, depth, k, pose, 0.0) for s in scores], repeats)
+            total = t_decode + t_pre + t_seg + t_window
+            rate = 1000.0 / total
+            print(f"  {label + ' (' + seg.runs_on.split(' on ')[-1] + ')':<22}{cameras:>8}{t_decode:>9.1f}{t_pre:>9.1f}"
+                  f"{t_seg:>9.1f}{t_window:>9.1f}{total:>9.1f}{rate:>7.1f} Hz   >= {target_hz:g} Hz "
+                  f"({'met' if rate >= target_hz else f'MISSED by {1000.0 / target_hz - total:+.0f} ms'})")
 
-    def one(batch):
-        seg.segment([image] * batch)
-        sync()
 
-    t1 = median_ms(lambda: one(1), repeats)
-    t2 = median_ms(lambda: one(2), repeats)
-    rate = 1000.0 / (t2 + 2 * terrain_ms)
-    print(f"SegFormer-{name} {input_size[0]}x{input_size[1]} on {seg.device} ({torch.get_num_threads()} threads): "
-          f"one camera {t1:7.1f} ms, two cameras batched {t2:7.1f} ms -> terrain_layer at {rate:5.1f} Hz with "
-          f"two cameras (paper: 15 Hz, B2 on a laptop GPU; x{rate / 15.0:.2f} of it)")
+def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
+    """terrain_layer as a process on ``model``, fed 640x480 colour and depth at 20 Hz per camera over DDS:
+    the rate of /lrm/risk/terrain it reaches, and the frames it dropped (newest kept)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import OccupancyGrid, Odometry
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import CameraInfo, Image
+
+    from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
+    from lrm_nav.io.image_msg import camera_info_msg, image_msg
+    from lrm_nav.io.ros import LIVE_QOS
+    from lrm_nav.io.spin import BackgroundNode
+    from lrm_nav.process import NodeProcess, wait_for
+
+    _, k, depth, _ = scene_frame()
+    names = ["cam_left", "cam_right"][:cameras]
+    harness = BackgroundNode("bench_layers_feed")
+    node = harness.node
+    pubs = {ns: (node.create_publisher(Image, f"/{ns}/color/image_raw", IMAGE_RELIABLE_QOS),
+                 node.create_publisher(Image, f"/{ns}/depth/image_raw", IMAGE_RELIABLE_QOS),
+                 node.create_publisher(CameraInfo, f"/{ns}/color/camera_info", IMAGE_RELIABLE_QOS)) for ns in names}
+    odom_pub = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
+    rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    depth_mm = np.nan_to_num(depth * 1000.0).round()
+    arrivals, drops = [], {}
+    node.create_subscription(OccupancyGrid, "/lrm/risk/terrain", lambda m: arrivals.append(time.monotonic()), LIVE_QOS)
+
+    def on_diag(msg):
+        for status in msg.status:
+            for kv in status.values:
+                drops[kv.key] = int(kv.value)
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+
+    def feed():
+        stamp = node.get_clock().now().to_msg()
+        odom = Odometry()
+        odom.header.stamp, odom.header.frame_id = stamp, "map"
+        odom.pose.pose.orientation.w = 1.0
+        odom_pub.publish(odom)
+        for color_pub, depth_pub, info_pub in pubs.values():
+            info_pub.publish(camera_info_msg(k, "", stamp))
+            color_pub.publish(image_msg(rgb, "rgb8", stamp=stamp))
+            depth_pub.publish(image_msg(depth_mm, "16UC1", stamp=stamp))
+
+    harness.every(0.05, feed)  # 20 Hz per camera, as a RealSense at its lowest colour rate
+    proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,
+                                                "cameras": names}).start()
+    try:
+        wait_for(lambda: len(arrivals) > 3, 120.0)
+        start, n0 = time.monotonic(), len(arrivals)
+        d0 = dict(drops)
+        time.sleep(seconds)
+        n1, d1 = len(arrivals), dict(drops)
+    finally:
+        proc.stop()
+        harness.close()
+    rate = (n1 - n0) / seconds
+    processed = d1.get("frames_processed", 0) - d0.get("frames_processed", 0)
+    dropped = d1.get("frames_dropped", 0) - d0.get("frames_dropped", 0)
+    target = 15.0 if cameras == 1 else 10.0
+    print(f"  terrain_layer process, {cameras} camera(s) at 20 Hz, 640x480 over DDS, {model.name}: "
+          f"{rate:5.1f} Hz published, {processed} frames processed and {dropped} dropped in {seconds:.0f} s   "
+          f"target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--device", default="cpu", help="SegFormer device: cpu, cuda, auto (default cpu)")
-    parser.add_argument("--repeats", type=int, default=5, help="SegFormer repeats (default 5)")
-    parser.add_argument("--no-segformer", action="store_true")
+    parser.add_argument("--device", default="cpu", help="SegFormer device: cpu, cuda, tensorrt, auto (default cpu)")
+    parser.add_argument("--repeats", type=int, default=10, help="repeats of each timing (default 10)")
+    parser.add_argument("--no-segformer", action="store_true", help="only the frames' geometry")
+    parser.add_argument("--b2", action="store_true", help="also SegFormer-B2 at 512x512 (for a GPU)")
+    parser.add_argument("--no-node", action="store_true", help="skip the terrain_layer process over DDS")
+    parser.add_argument("--node-seconds", type=float, default=15.0)
     args = parser.parse_args(argv)
-    terrain_ms = bench_back_projection(50)
-    if not args.no_segformer:
-        bench_segformer("B0", (256, 320), args.repeats, args.device, terrain_ms)
-        bench_segformer("B2", (512, 512), max(2, args.repeats // 2), args.device, terrain_ms)
+    bench_frames(max(20, args.repeats))
+    if args.no_segformer:
+        return 0
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(scratch)
+        bench_terrain_update("B0", (256, 320), args.repeats, args.device, folder, int8=True)
+        if args.b2:
+            bench_terrain_update("B2", (512, 512), max(3, args.repeats // 2), args.device, folder, int8=False)
+        if not args.no_node:
+            print("\nterrain_layer at camera rate:")
+            for cameras in (1, 2):
+                for model in (folder / "B0.onnx", folder / "B0.int8.onnx"):
+                    bench_node_rate(model, cameras, args.node_seconds)
     return 0
 
 

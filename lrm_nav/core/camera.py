@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.settings import CameraRig, setting
 
 # Columns: the optical x (right), y (down), z (forward) axes expressed in the body frame.
@@ -125,68 +126,90 @@ class DepthCamera:
         return self._rays
 
     def back_project(self, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
-                     depth_range: DepthRange) -> Projection:
+                     depth_range: DepthRange, max_ground_angle: float | None = None) -> Projection:
         """Valid pixels of ``depth_m`` (metres along the optical axis; 0, NaN, inf are no return) to points.
 
         Valid: min_range <= depth <= max_range. Returns their world x, y and their height above the
-        ``base_link`` ground plane (what the layers need; a world z is never used), float32, in the order
-        of ``depth_m[mask]``.
+        ``base_link`` ground plane (what the layers need; a world z is never used), float32, in row-major
+        pixel order, with each one's flat pixel index. With ``max_ground_angle`` (rad), also whether the
+        surface through each point's two vertical neighbours rises steeper than that (a wall or a person
+        does; level ground and a slope patch do not; False where a neighbour has no depth): ground told
+        from obstacles by the surface's tilt, as RTAB-Map's normal segmentation does, from the image
+        column alone. One compiled pass over the image.
         """
         if depth_m.shape != (intrinsics.height, intrinsics.width):
             raise ValueError(f"depth image {depth_m.shape[::-1]} does not match camera_info "
                              f"{intrinsics.width}x{intrinsics.height}")
         rx, ry = self.optical_rays(intrinsics)
-        with np.errstate(invalid="ignore"):
-            # NaN compares false and inf exceeds max_range: one test drops every kind of no-return.
-            mask = (depth_m >= depth_range.min_range) & (depth_m <= depth_range.max_range)
-        d = depth_m[mask].astype(np.float32, copy=False)
-        rxv, ryv = rx[mask], ry[mask]
         cam_in_base = Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)
         cam_in_world = base_in_world @ cam_in_base
+        n = depth_m.size
+        x, y, height = (np.empty(n, np.float32) for _ in range(3))
+        steep, pixels = np.empty(n, np.bool_), np.empty(n, np.int64)
+        tan_steep = -1.0 if max_ground_angle is None else math.tan(max_ground_angle)
+        count = _project(np.ascontiguousarray(depth_m, dtype=np.float32), rx, ry,
+                         cam_in_world.rotation.astype(np.float32), cam_in_world.translation.astype(np.float32),
+                         cam_in_base.rotation[2].astype(np.float32), np.float32(cam_in_base.translation[2]),
+                         np.float32(depth_range.min_range), np.float32(depth_range.max_range),
+                         np.float32(tan_steep), x, y, height, steep, pixels)
+        return Projection(depth_m.shape, pixels[:count], x[:count], y[:count], height[:count],
+                          cam_in_world.translation.copy(), steep[:count] if max_ground_angle is not None else None)
 
-        def axis(pose: Pose3, i: int) -> np.ndarray:
-            # Optical point d * (rx, ry, 1), row i of the transform, without an (n, 3) intermediate.
-            r = pose.rotation[i].astype(np.float32)
-            return d * (r[0] * rxv + r[1] * ryv + r[2]) + np.float32(pose.translation[i])
 
-        return Projection(mask, axis(cam_in_world, 0), axis(cam_in_world, 1), axis(cam_in_base, 2),
-                          cam_in_world.translation.copy())
-
-
-    def steep_surface(self, depth_m: np.ndarray, intrinsics: Intrinsics, base_in_world: Pose3,
-                      max_ground_angle: float) -> np.ndarray:
-        """Per pixel: does the surface through its two vertical neighbours rise steeper than
-        ``max_ground_angle`` (rad)? A wall or a person does; level ground and a slope patch do not. False
-        where a neighbour has no depth (no evidence). Ground is told from obstacles by the surface's
-        tilt, as RTAB-Map's normal segmentation does, here from the image column alone, which is cheap.
-        """
-        rx, ry = self.optical_rays(intrinsics)
-        with np.errstate(invalid="ignore"):
-            d = np.where((depth_m > 0) & np.isfinite(depth_m), depth_m, np.nan).astype(np.float32)
-        pose = base_in_world @ Pose3(self.mount.rotation @ R_BODY_OPTICAL, self.mount.translation)
-        r = pose.rotation.astype(np.float32)
-
-        def world(i):
-            return d * (r[i, 0] * rx + r[i, 1] * ry + r[i, 2])  # relative to the camera: enough for differences
-
-        x, y, z = world(0), world(1), world(2)
-        steep = np.zeros(d.shape, dtype=bool)
-        with np.errstate(invalid="ignore"):  # no depth (NaN) or inf - inf: no evidence, not steep
-            rise = np.abs(z[2:] - z[:-2])
-            run = np.hypot(x[2:] - x[:-2], y[2:] - y[:-2])
-            steep[1:-1] = rise > np.float32(np.tan(max_ground_angle)) * run
-        return steep
+@jit
+def _project(depth, rx, ry, rw, tw, rb, tb, min_range, max_range, tan_steep, x_out, y_out, h_out, steep_out,
+             pixel_out):
+    """The valid pixels of ``depth`` in row-major order: world x, y (``rw``, ``tw``: the optical frame in
+    the world), height above the chair's ground plane (``rb``, ``tb``: the z row of the optical frame on
+    base_link), flat pixel index, and (``tan_steep`` >= 0) whether the surface through the vertical
+    neighbours rises steeper than atan(tan_steep). Returns how many were valid."""
+    rows, cols = depth.shape
+    n = 0
+    for r in range(rows):
+        for c in range(cols):
+            d = depth[r, c]
+            if not (d >= min_range and d <= max_range):  # NaN compares false, inf exceeds max_range
+                continue
+            px, py = d * rx[r, c], d * ry[r, c]
+            x_out[n] = rw[0, 0] * px + rw[0, 1] * py + rw[0, 2] * d + tw[0]
+            y_out[n] = rw[1, 0] * px + rw[1, 1] * py + rw[1, 2] * d + tw[1]
+            h_out[n] = rb[0] * px + rb[1] * py + rb[2] * d + tb
+            pixel_out[n] = r * cols + c
+            steep = False
+            if tan_steep >= 0.0 and 0 < r < rows - 1:
+                da, db = depth[r - 1, c], depth[r + 1, c]
+                if da > 0.0 and db > 0.0 and math.isfinite(da) and math.isfinite(db):
+                    ex = db * rx[r + 1, c] - da * rx[r - 1, c]
+                    ey = db * ry[r + 1, c] - da * ry[r - 1, c]
+                    ez = db - da
+                    dx = rw[0, 0] * ex + rw[0, 1] * ey + rw[0, 2] * ez
+                    dy = rw[1, 0] * ex + rw[1, 1] * ey + rw[1, 2] * ez
+                    dz = rw[2, 0] * ex + rw[2, 1] * ey + rw[2, 2] * ez
+                    steep = abs(dz) > tan_steep * math.hypot(dx, dy)
+            steep_out[n] = steep
+            n += 1
+    return n
 
 
 @dataclass
 class Projection:
-    """Back-projected pixels: which were valid, their world x, y and their height above the chair's ground."""
+    """Back-projected pixels of an image of ``shape``: their flat pixel indices, world x, y, height above the
+    chair's ground plane, and (when asked for) whether they lie on a steep surface."""
 
-    mask: np.ndarray
+    shape: tuple
+    pixels: np.ndarray
     x: np.ndarray
     y: np.ndarray
     height: np.ndarray
     origin: np.ndarray  # the camera's optical centre in the world
+    steep: np.ndarray | None = None
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(h, w) True at the valid pixels."""
+        mask = np.zeros(int(np.prod(self.shape)), dtype=bool)
+        mask[self.pixels] = True
+        return mask.reshape(self.shape)
 
     def cells(self, geometry, keep=None) -> np.ndarray:
         """Flat cell index (row * width + col) in ``geometry`` of each point (or of the ``keep`` ones); -1 off it."""
@@ -208,8 +231,14 @@ def cell_index(geometry, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def max_into_grid(geometry, cells: np.ndarray, values: np.ndarray) -> np.ndarray:
     """The highest of ``values`` per cell (flat indices from ``cell_index``; -1 ignored); NaN where none fell."""
-    on = cells >= 0
-    flat = np.full(geometry.width * geometry.height, -np.inf, dtype=np.float32)
-    np.maximum.at(flat, cells[on], values[on].astype(np.float32, copy=False))
-    flat[np.isneginf(flat)] = np.nan
+    flat = np.full(geometry.width * geometry.height, np.nan, dtype=np.float32)
+    _max_into(np.ascontiguousarray(cells), np.ascontiguousarray(values, dtype=np.float32), flat)
     return flat.reshape(geometry.shape)
+
+
+@jit
+def _max_into(cells, values, flat):
+    for i in range(cells.size):
+        c = cells[i]
+        if c >= 0 and values[i] == values[i] and not flat[c] >= values[i]:  # NaN: nothing yet (or no value)
+            flat[c] = values[i]

@@ -9,6 +9,7 @@ known obstacle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,13 +40,19 @@ def max_rule(mu: np.ndarray) -> np.ndarray:
     return np.max(mu, axis=0)
 
 
-def log_odds(mu: np.ndarray, eps: float) -> np.ndarray:
-    """sigmoid(sum_i logit(mu_i)), each mu_i clamped to [eps, 1 - eps] so logit stays finite."""
+def log_odds(mu: np.ndarray, eps: float, prior: float) -> np.ndarray:
+    """Bayesian evidence accumulation against a common prior p0 (the occupancy-grid update of Thrun, Burgard
+    and Fox, Probabilistic Robotics, ch. 9): sigmoid(l0 + sum_i (logit(m_i) - l0)), l0 = logit(p0), each
+    m_i = mu_i clamped to [p0, 1 - eps]. A layer at or below the prior adds no evidence, so one hazard
+    alone comes out as itself, agreeing hazards reinforce each other, and all-safe cells are the prior."""
     if not (0.0 < eps < 0.5):
         raise ValueError(f"log_odds_eps must be in (0, 0.5), got {eps}")
-    clamped = np.clip(mu, eps, 1.0 - eps)
-    evidence = np.sum(np.log(clamped) - np.log1p(-clamped), axis=0)
-    return 1.0 / (1.0 + np.exp(-evidence))
+    if not (0.0 < prior < 1.0 - eps):
+        raise ValueError(f"log_odds_prior must be in (0, 1 - log_odds_eps), got {prior}")
+    l0 = np.float32(math.log(prior) - math.log1p(-prior))
+    clamped = np.clip(mu, np.float32(prior), np.float32(1.0 - eps))
+    evidence = np.sum(np.log(clamped) - np.log1p(-clamped) - l0, axis=0) + l0
+    return (1.0 / (1.0 + np.exp(-evidence))).astype(np.float32)
 
 
 @dataclass(frozen=True)
@@ -55,8 +62,10 @@ class FusionRule:
     method: str = setting(NOISY_OR, "fusion rule: noisy_or (the paper's), max (Nav2's default), log_odds, none "
                                     "(risk-unaware baseline: obstacles only)", dynamic=True, choices=FUSION_METHODS)
     unknown_risk: float = setting(0.0, "risk counted for never-observed cells", "0..1", dynamic=True)
-    # logit(0.01) = -4.6; a smaller eps only makes a zero layer a stronger veto.
-    log_odds_eps: float = setting(0.01, "log_odds clamp: each mu_i in [eps, 1 - eps]", "0..1", dynamic=True)
+    log_odds_prior: float = setting(0.01, "log_odds: p0, the risk of a cell no layer has evidence about; a layer "
+                                          "at or below it adds nothing", "0..1", dynamic=True)
+    log_odds_eps: float = setting(0.001, "log_odds: each mu_i at most 1 - eps, so its logit stays finite", "0..1",
+                                  dynamic=True)
 
     def validate(self) -> None:
         if self.method not in FUSION_METHODS:
@@ -65,6 +74,8 @@ class FusionRule:
             raise ValueError(f"unknown_risk must be in [0, 1], got {self.unknown_risk}")
         if not 0.0 < self.log_odds_eps < 0.5:
             raise ValueError(f"log_odds_eps must be in (0, 0.5), got {self.log_odds_eps}")
+        if not 0.0 < self.log_odds_prior < 1.0 - self.log_odds_eps:
+            raise ValueError(f"log_odds_prior must be in (0, 1 - log_odds_eps), got {self.log_odds_prior}")
 
 
 def fuse(stack: np.ndarray, rule: FusionRule, lethal_layers=None) -> np.ndarray:
@@ -91,7 +102,7 @@ def fuse(stack: np.ndarray, rule: FusionRule, lethal_layers=None) -> np.ndarray:
         elif rule.method == MAX:
             fused = max_rule(mu)
         else:
-            fused = log_odds(mu, rule.log_odds_eps)
+            fused = log_odds(mu, rule.log_odds_eps, rule.log_odds_prior)
         np.clip(fused, 0.0, 1.0, out=fused)
     for i in np.flatnonzero(lethal_layers):
         np.copyto(fused, np.float32(1.0), where=stack[i] >= LETHAL)

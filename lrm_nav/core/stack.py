@@ -19,6 +19,8 @@ from lrm_nav.core.q500m import DriveSettings
 from lrm_nav.core.settings import CameraRig, nested, setting
 
 LABEL_SOURCES = ("segformer", "topic")
+SEGMENTATION_BACKENDS = ("auto", "torch", "onnxruntime")
+IMAGE_QOS = ("reliable", "sensor_data")
 BACKENDS = ("fake", "luci")
 
 
@@ -78,10 +80,15 @@ class CameraLayerSettings:
     rig: CameraRig = nested(CameraRig)
     rate: float = setting(15.0, "most window updates per second (the paper's 15 Hz)", "Hz")
     odom_timeout: float = setting(0.5, "frames are dropped while the newest pose is older than this", "s")
+    # A best-effort subscriber over Fast DDS received only 5-15 of 20 frames/s of 640 x 480 images here.
+    image_qos: str = setting("reliable", "QoS of the camera subscriptions: reliable (as the RealSense and Orbbec "
+                                         "drivers publish) or sensor_data (best effort)", choices=IMAGE_QOS)
 
     def validate(self) -> None:
         if not self.rate > 0.0 or not self.odom_timeout > 0.0:
             raise ValueError(f"rate and odom_timeout must be positive, got {self.rate}, {self.odom_timeout}")
+        if self.image_qos not in IMAGE_QOS:
+            raise ValueError(f"image_qos must be one of {', '.join(IMAGE_QOS)}, got {self.image_qos!r}")
 
 
 @dataclass(frozen=True)
@@ -92,8 +99,12 @@ class TerrainLayerSettings:
     terrain: TerrainSettings = nested(TerrainSettings)
     label_source: str = setting("segformer", "segformer: SegFormer on <ns>/color/image_raw; topic: class ids on "
                                              "<ns>/segmentation/image_raw", choices=LABEL_SOURCES)
-    model_path: str = setting("", "a local Hugging Face SegFormer folder (save_pretrained); nothing is downloaded")
-    device: str = setting("auto", "auto (cuda where present, else cpu), cpu or cuda[:N]")
+    model_path: str = setting("", "a local Hugging Face SegFormer folder (save_pretrained), or an .onnx file that "
+                                  "scripts/export_segformer wrote from one; nothing is downloaded")
+    backend: str = setting("auto", "auto (ONNX Runtime for an .onnx file, torch for a folder), torch or "
+                                   "onnxruntime", choices=SEGMENTATION_BACKENDS)
+    device: str = setting("auto", "auto (TensorRT or CUDA where present, else CPU), cpu, cuda[:N] (torch) or "
+                                  "tensorrt (ONNX Runtime)")
     cost_table: str = setting("", "YAML of every ADE20K class to a cost; empty: the package's "
                                   "config/ade20k_costs.yaml")
     sync_slop: float = setting(0.05, "a colour or label image pairs with the depth image of a stamp this close",

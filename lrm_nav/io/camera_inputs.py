@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from nav_msgs.msg import Odometry
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from lrm_nav.core.camera import Intrinsics
@@ -22,6 +22,10 @@ from lrm_nav.io.image_msg import (ImageMessageError, color_from_msg, depth_from_
 from lrm_nav.core.pose_history import PoseHistory
 from lrm_nav.io.pose_msg import stamp_seconds
 from lrm_nav.io.ros import WARN
+
+# Camera images as the RealSense and Orbbec drivers publish them: reliable, the newest two kept.
+IMAGE_RELIABLE_QOS = QoSProfile(depth=2, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
 
 
 @dataclass
@@ -37,7 +41,7 @@ class CameraInputs:
     """Subscribes to every camera's topics (through ``guard``'s node) and hands out each new, well-formed,
     paired frame once; a malformed or out-of-bounds image is refused as ``guard`` refuses inputs."""
 
-    def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float):
+    def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float, image_qos: str):
         if image_kind not in (None, "color", "labels"):
             raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
         self._guard = guard
@@ -45,6 +49,9 @@ class CameraInputs:
         self._slop = sync_slop
         self._newest: dict[str, dict[str, object]] = {}
         self._used: dict[str, object] = {}
+        self.dropped = 0  # depth frames replaced by a newer one before they were taken
+        self.taken = 0
+        qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
             base = ns.rstrip("/")
             topics = {"depth": f"{base}/depth/image_raw", "info": f"{base}/color/camera_info"}
@@ -56,11 +63,14 @@ class CameraInputs:
             for role, topic in topics.items():
                 msg_type = CameraInfo if role == "info" else Image
                 subscribe = getattr(node, "subscription", node.create_subscription)
-                subscribe(msg_type, topic, self._keeper(ns, role), qos_profile_sensor_data)
+                subscribe(msg_type, topic, self._keeper(ns, role), qos)
 
     def _keeper(self, ns, role):
         def keep(msg):
-            self._newest[ns][role] = msg
+            newest = self._newest[ns]
+            if role == "depth" and newest.get("depth") is not None and self._used.get(ns) is not newest["depth"]:
+                self.dropped += 1  # only the newest frame of each camera is kept
+            newest[role] = msg
         return keep
 
     def take(self) -> list[CameraFrame]:
@@ -78,6 +88,7 @@ class CameraInputs:
             if self._kind is not None and abs(stamp_seconds(image_msg.header.stamp) - stamp) > self._slop:
                 continue  # its partner image is not here yet; the next tick will pair them
             self._used[ns] = depth_msg
+            self.taken += 1
             frame = self._decode(ns, stamp, depth_msg, info_msg, image_msg)
             if frame is not None:
                 frames.append(frame)

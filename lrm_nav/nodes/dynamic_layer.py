@@ -31,7 +31,8 @@ class DynamicLayerNode(ManagedNode):
         self.odom_timeout = camera.odom_timeout
         self.stage = DynamicStage(settings)
         self.guard = InputGuard(self.status, settings.bounds, self.world_frame, camera.window.resolution)
-        self.inputs = CameraInputs(self, self.guard, self.stage.cameras, None, sync_slop=0.0)
+        self.inputs = CameraInputs(self, self.guard, self.stage.cameras, None, sync_slop=0.0,
+                                   image_qos=camera.image_qos)
         self.odom = OdomTracker(self, self.guard)
         self.subscription(OccupancyGrid, "/lrm/risk/static", self._on_static, LATCHED_QOS)
         self.pub = self.publisher(OccupancyGrid, "/lrm/risk/dynamic", LIVE_QOS)

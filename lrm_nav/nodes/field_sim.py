@@ -13,11 +13,11 @@ import sys
 
 from geometry_msgs.msg import Pose, PoseArray, Twist
 from nav_msgs.msg import Odometry
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Float32, Int32
 
 from lrm_nav.core.q500m import CommandGate
+from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.pose_msg import odometry_msg
 from lrm_nav.io.lifecycle import ManagedNode
@@ -54,7 +54,7 @@ class FieldSimNode(ManagedNode):
         self.camera_pubs = {}
         for ns in self.sim.cameras:
             base = ns.rstrip("/")
-            qos = qos_profile_sensor_data
+            qos = IMAGE_RELIABLE_QOS  # as the RealSense and Orbbec drivers publish: reliable, the newest two
             self.camera_pubs[ns] = (self.publisher(Image, f"{base}/color/image_raw", qos),
                                     self.publisher(Image, f"{base}/depth/image_raw", qos),
                                     self.publisher(Image, f"{base}/segmentation/image_raw", qos),

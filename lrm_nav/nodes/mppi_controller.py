@@ -29,7 +29,8 @@ from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, run_node
 # The controller's state as /lrm/mission/status names it (INTERFACES.md: active, reached, aborted), and
 # how loud /diagnostics says it.
 MISSION_STATE = {State.IDLE: ("active", OK), State.ACTIVE: ("active", OK), State.PAUSED: ("active", WARN),
-                 State.BLOCKED: ("active", WARN), State.REACHED: ("reached", OK)}
+                 State.BLOCKED: ("active", WARN), State.STALLED: ("stalled", WARN), State.ABORTED: ("aborted", ERROR),
+                 State.REACHED: ("reached", OK)}
 
 
 class MPPIControllerNode(ManagedNode):
@@ -182,8 +183,8 @@ class MPPIControllerNode(ManagedNode):
             self.route_pub.publish(self._path(decision.route))
             self._route_sent = decision.route
         state, level = MISSION_STATE[decision.state]
-        reason = decision.reason if decision.state in (State.ACTIVE, State.REACHED) else \
-            f"{decision.state.value}: {decision.reason}"
+        reason = decision.reason if decision.state in (State.ACTIVE, State.REACHED, State.STALLED, State.ABORTED) \
+            else f"{decision.state.value}: {decision.reason}"
         self._set_status(state, reason, level)
 
 

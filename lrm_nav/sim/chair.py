@@ -26,6 +26,9 @@ PERSON = 3
 class SimulatedChair:
     """A pymunk chair in a scenario; ``step(v, w, dt)`` drives it, ``pose``/``velocity`` read it."""
 
+    MOVING_SPEED = 0.05  # m/s: slower than this towards a person, the chair did not move into them
+    ENCOUNTER_GAP = 1.0  # s: touches of one person closer together than this are one contact
+
     def __init__(self, scenario: Scenario | None = None, initial_pose=(0.0, 0.0, 0.0), mass: float = _DRIVER.mass,
                  footprint: Footprint = Footprint.q500m(), motor_force: float = 600.0):
         self.scenario = scenario or Scenario()
@@ -57,7 +60,11 @@ class SimulatedChair:
         self.people: list = []  # kinematic bodies moved by the world
         # Contact events, one per touch however many shapes or steps it lasts: with structures and people.
         self.contacts_by = {"structure": 0, "person": 0}
+        # Who moved into whom at each touch with a person.
+        self.person_contacts = {"chair into person": 0, "person into chair": 0}
         self._touching = {"structure": 0, "person": 0}
+        self._parted: dict = {}  # person shape id -> when it last stopped touching the chair (s)
+        self.time = 0.0  # s simulated
         for kind, other in (("structure", OBSTACLE), ("person", PERSON)):
             self.space.on_collision(CHAIR, other, begin=self._on_begin, separate=self._on_separate, data={"kind": kind})
         self.v = 0.0  # forward ground speed, m/s
@@ -71,6 +78,9 @@ class SimulatedChair:
             body.position = tuple(positions[len(self.people)])
             shape = pymunk.Circle(body, radius)
             shape.collision_type = PERSON
+            # A sensor: the touch is seen and counted, but a person's kinematic body (infinite mass) does not
+            # shove the chair; the crowd keeps people from walking into it (and the chair pushes them aside).
+            shape.sensor = True
             self.space.add(body, shape)
             self.people.append(body)
         for body, (x, y) in zip(self.people, positions):
@@ -84,13 +94,39 @@ class SimulatedChair:
 
     def _on_begin(self, arbiter, space, data):
         kind = data["kind"]
-        if self._touching[kind] == 0:
+        if kind == "person":
+            # One contact per encounter with a person: a person sliding along the chair touches, parts and
+            # touches again within a moment; that is one contact, not several.
+            person = arbiter.shapes[1] if arbiter.shapes[0].collision_type == CHAIR else arbiter.shapes[0]
+            parted = self._parted.get(id(person))
+            if parted is not None and self.time - parted < self.ENCOUNTER_GAP:
+                self._touching[kind] += 1
+                return
+        if self._touching[kind] == 0 or kind == "person":
             self.contacts_by[kind] += 1
+            if kind == "person":
+                self.person_contacts[self._who_moved(person)] += 1
         self._touching[kind] += 1
+
+    def _who_moved(self, person) -> str:
+        """Who closed the gap at a touch: the one whose velocity towards the other was the larger (the
+        chair's counts only if it moved at all, faster than MOVING_SPEED)."""
+        px, py = person.body.position
+        x, y = self.body.position
+        gap = math.hypot(px - x, py - y) or 1.0
+        ux, uy = (px - x) / gap, (py - y) / gap
+        cvx, cvy = self.body.velocity
+        pvx, pvy = person.body.velocity
+        chair_closing = cvx * ux + cvy * uy
+        person_closing = -(pvx * ux + pvy * uy)
+        return "chair into person" if chair_closing > max(person_closing, self.MOVING_SPEED) else "person into chair"
 
     def _on_separate(self, arbiter, space, data):
         kind = data["kind"]
         self._touching[kind] = max(0, self._touching[kind] - 1)
+        if kind == "person":
+            person = arbiter.shapes[1] if arbiter.shapes[0].collision_type == CHAIR else arbiter.shapes[0]
+            self._parted[id(person)] = self.time
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -138,6 +174,7 @@ class SimulatedChair:
         self.body.velocity = (self.v * c - self.v_lat * s, self.v * s + self.v_lat * c)
         self.body.angular_velocity = self.w
         self.space.step(dt)
+        self.time += dt
         # An obstacle stops the chair: read back what the contact left of the motion.
         vx, vy = self.body.velocity
         self.v = vx * c + vy * s

@@ -14,11 +14,12 @@ import numpy as np
 
 from lrm_nav.core.camera import Intrinsics, Pose3, rig_cameras, rotation_quaternion
 from lrm_nav.core.grid import FrameSettings
+from lrm_nav.core.q500m import Footprint
 from lrm_nav.core.settings import CameraRig, nested, setting
 from lrm_nav.core.stack import BaseDriverSettings, LifecycleSettings
 from lrm_nav.sim.cameras import camera_pose, render
 from lrm_nav.sim.chair import SimulatedChair, ground_quaternion
-from lrm_nav.sim.crowd import PERSON_RADIUS, Crowd
+from lrm_nav.sim.crowd import PERSON_RADIUS, Crowd, CrowdSettings
 from lrm_nav.sim.metrics import clearance
 from lrm_nav.sim.world import World
 
@@ -57,6 +58,7 @@ class FieldSimSettings:
     rig: CameraRig = nested(CameraRig)
     cameras: SimCameraSettings = nested(SimCameraSettings)
     driver: BaseDriverSettings = nested(BaseDriverSettings)
+    crowd: CrowdSettings = nested(CrowdSettings, "crowd.")
 
     def validate(self) -> None:
         if len(self.initial_pose) != 3:
@@ -84,7 +86,9 @@ class FieldSimulation:
     def __init__(self, world: World, settings: FieldSimSettings, start):
         self.world = world
         self.settings = settings
-        self.crowd = Crowd(world.people)
+        footprint = Footprint.q500m()
+        self.crowd = Crowd(world.people, settings.crowd, walls=world.wall_box_array(), seed=world.seed,
+                           chair_shape=(footprint.length, footprint.width, footprint.x_offset))
         self.chair = SimulatedChair(world.scenario(), start, mass=settings.driver.mass)
         self.cameras = rig_cameras(settings.rig)
         self.intrinsics = settings.cameras.intrinsics()
@@ -93,7 +97,7 @@ class FieldSimulation:
 
     def move_people(self, dt: float) -> np.ndarray:
         """Step every person ``dt`` s; their bodies glide to the new places over the next ``dt``."""
-        self.people = self.crowd.advance(dt, self.chair.pose[:2])
+        self.people = self.crowd.advance(dt, self.chair.pose)
         self.chair.set_people(self.people, PERSON_RADIUS, dt)
         return self.people
 

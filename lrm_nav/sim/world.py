@@ -243,5 +243,10 @@ def generate_world(seed: int, rho: float, layout: dict) -> World:
             route += [stops[int(rng.integers(len(stops)))], staging]
         waypoints = np.array(route, dtype=np.float64)
         people.append(Person(waypoints, float(rng.uniform(*layout["people_speed"])), float(rng.uniform(0, 50))))
+    # People the layout places by name (a test's person crossing the chair's path): after the drawn ones,
+    # so adding them changes nobody else.
+    for walker in layout.get("walkers", []):
+        people.append(Person(np.asarray(walker["waypoints"], dtype=np.float64), float(walker["speed"]),
+                             float(walker.get("phase", 0.0)), walker.get("kind")))
     keepouts = [np.asarray(k, dtype=np.float64).tolist() for k in layout.get("keepout", [])]
     return World(layout, seed, rho, tents, walkway_polygons(layout), patches, hills, people, keepouts)

@@ -13,7 +13,6 @@ import csv
 import os
 import sys
 import time
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from lrm_nav.world_files import load_layout
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
           "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",
-          "person_contacts"]
+          "person_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "recoveries"]
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
 
 
@@ -51,14 +50,6 @@ def _path_file(out: Path, rho: float, index: int, method: str) -> Path:
     return out / "paths" / f"rho{rho:g}_run{index}_{method}.npy"
 
 
-def _job(args):
-    trial, method, study, max_time, path_file = args
-    record = run_trial(trial, method, study, keep_path=path_file is not None, max_time=max_time)
-    if path_file is not None:  # saved beside runs.csv, so a resumed study can still draw it
-        np.save(path_file, record.pop("path"))
-    return record
-
-
 def read_runs(path: Path) -> list[dict]:
     if not path.exists():
         return []
@@ -66,7 +57,8 @@ def read_runs(path: Path) -> list[dict]:
         rows = list(csv.DictReader(f))
     for row in rows:
         for key in ("index", "world_seed", "success", "collisions", "collided", "high_risk_entry",
-                    "structure_contacts", "person_contacts"):
+                    "structure_contacts", "person_contacts", "contacts_chair_into_person",
+                    "contacts_person_into_chair", "recoveries"):
             row[key] = int(row.get(key) or 0)
         for key in ("rho", "path_m", "shortest_m", "spl", "clearance_m", "peak_risk", "time_s"):
             row[key] = float(row[key])
@@ -245,66 +237,216 @@ def write_path_plots(out: Path, trials, methods, study: StudySettings) -> Path |
     return path
 
 
+def parse_sweep(items) -> list[dict]:
+    """``--set KEY=V1,V2,...`` (repeatable) as the grid of settings, each {(node, parameter): value}; one
+    empty setting without any. Values are read as YAML scalars (0.1, 40, true, noisy_or)."""
+    import itertools
+
+    import yaml
+
+    axes = []
+    for item in items or ():
+        key, sep, values = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not sep or not dot or not name or not values:
+            raise ValueError(f"--set takes NODE.PARAMETER=V1,V2,..., got {item!r}")
+        axes.append([((node, name), yaml.safe_load(v)) for v in values.split(",")])
+    return [dict(combo) for combo in itertools.product(*axes)] if axes else [{}]
+
+
+def check_setting(setting: dict) -> None:
+    """Every swept key must be a parameter of an executable the study runs (its settings class)."""
+    from lrm_nav.core.settings import parameters
+    from lrm_nav.executables import EXECUTABLES, settings_class
+
+    for node, name in setting:
+        if node not in EXECUTABLES:
+            raise ValueError(f"--set {node}.{name}: no executable {node!r}; known: {', '.join(sorted(EXECUTABLES))}")
+        known = {p.name for p in parameters(settings_class(node))}
+        if name not in known:
+            raise ValueError(f"--set {node}.{name}: {node} has no parameter {name!r}")
+
+
+def setting_label(setting: dict) -> str:
+    return ",".join(f"{node}.{name}={value}" for (node, name), value in setting.items()) or "shipped config"
+
+
+def with_setting(study: StudySettings, setting: dict) -> StudySettings:
+    """``study`` with the swept parameters over its own overrides."""
+    import dataclasses
+
+    from lrm_nav.study.runner import freeze_overrides
+
+    overrides = study.override_map()
+    for (node, name), value in setting.items():
+        overrides.setdefault(node, {})[name] = value
+    return dataclasses.replace(study, overrides=freeze_overrides(overrides))
+
+
+def sweep_differences(settings_rows: list, labels: list, densities, methods, resamples=2000) -> list[str]:
+    """Markdown: per setting after the first, method and density, the mean paired difference (this setting
+    minus the first, over the same trials) of success, SPL, collisions and peak risk, 95% bootstrap CI."""
+    lines = [f"## Paired differences: each setting minus the first ({labels[0]}), over the same trials", "",
+             "| setting | rho | method | success | SPL | collisions | peak risk |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    base = {(r["method"], r["rho"], r["index"]): r for r in settings_rows[0]}
+    for label, rows in zip(labels[1:], settings_rows[1:]):
+        for rho in densities:
+            for method in _table_order(methods):
+                pairs = [(r, base[(r["method"], r["rho"], r["index"])]) for r in rows
+                         if r["method"] == method and abs(r["rho"] - rho) < 1e-9
+                         and (r["method"], r["rho"], r["index"]) in base]
+                pairs.sort(key=lambda p: p[0]["index"])
+                cells = []
+                for key in ("success", "spl", "collisions", "peak_risk"):
+                    diffs = [a[key] - b[key] for a, b in pairs]
+                    if not diffs:
+                        cells.append("—")
+                        continue
+                    lo, hi = bootstrap_interval(diffs, resamples)
+                    cells.append(f"{np.mean(diffs):+.3f} [{lo:+.3f}, {hi:+.3f}]")
+                lines.append(f"| {label} | {rho:g} | {LABELS.get(method, method)} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main(argv=None) -> int:
+    from lrm_nav.study.engines import ENGINES, Task, make_engine
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", help="the study's settings (default: the package's config/montecarlo.yaml)")
     parser.add_argument("--runs", type=int, help="runs per density (default: the config's, 50)")
     parser.add_argument("--densities", type=float, nargs="+", help="default: the config's, 1.0 1.5 2.0")
     parser.add_argument("--methods", nargs="+", choices=list(METHODS), help="default: the config's, all four")
+    parser.add_argument("--engine", choices=ENGINES, default="local",
+                        help="local: worker processes here (default); ray: Ray tasks (--address)")
+    parser.add_argument("--address", help="with --engine ray: a running Ray cluster's address, or auto; "
+                                          "none: a local Ray with --workers CPUs")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--set", action="append", metavar="NODE.PARAMETER=V1,V2,...",
+                        help="sweep a parameter of the shipped config (repeat for a grid): a table per setting")
     parser.add_argument("--seed", type=int, help="seed of the trials (default: the config's, 0)")
     parser.add_argument("--out", default="out/montecarlo")
     parser.add_argument("--resume", action="store_true", help="keep runs.csv and skip the runs it has")
     parser.add_argument("--quick", action="store_true", help="5 runs per density")
     parser.add_argument("--max-time", type=float, default=0.0, help="cap each run's simulated time (s)")
     args = parser.parse_args(argv)
-    study = load_study(args.config)
-    runs = 5 if args.quick else (args.runs or study.runs)
-    args.densities = args.densities or list(study.densities)
-    args.methods = args.methods or list(study.methods)
-    args.seed = study.seed if args.seed is None else args.seed
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path = out / "runs.csv"
-    if not args.resume:
-        csv_path.unlink(missing_ok=True)
-        for old in (out / "paths").glob("*.npy"):
-            old.unlink()
-    done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
+    try:
+        grid = parse_sweep(args.set)
+        for setting in grid:
+            check_setting(setting)
+    except ValueError as err:
+        parser.error(str(err))
+    base_study = load_study(args.config)
+    runs = 5 if args.quick else (args.runs or base_study.runs)
+    args.densities = args.densities or list(base_study.densities)
+    args.methods = args.methods or list(base_study.methods)
+    args.seed = base_study.seed if args.seed is None else args.seed
+    top = Path(args.out)
+    top.mkdir(parents=True, exist_ok=True)
     trials = make_trials(runs, args.densities, args.seed, load_layout())
     drawn = {(t.rho, t.index) for t in drawn_trials(trials)}
-    (out / "paths").mkdir(exist_ok=True)
-    jobs = [(t, m, study, args.max_time, _path_file(out, t.rho, t.index, m) if (t.rho, t.index) in drawn else None)
-            for t in trials for m in args.methods if (m, t.rho, t.index) not in done]
-    new_file = not csv_path.exists()
-    # Each worker is one process on one core: library threads beside it would only contend for the cores.
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
-    start = time.monotonic()
-    with csv_path.open("a", newline="") as f:
+    labels = [setting_label(s) for s in grid]
+    # One setting: its results where they always were; a sweep: a folder per setting, named by it.
+    folders = [top] if len(grid) == 1 else [top / label for label in labels]
+    tasks, totals = [], []
+    for tag, (setting, out) in enumerate(zip(grid, folders)):
+        study = with_setting(base_study, setting)
+        out.mkdir(parents=True, exist_ok=True)
+        csv_path = out / "runs.csv"
+        if not args.resume:
+            csv_path.unlink(missing_ok=True)
+            for old in (out / "paths").glob("*.npy"):
+                old.unlink()
+        (out / "paths").mkdir(exist_ok=True)
+        done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
+        for trial in trials:
+            todo = tuple(m for m in args.methods if (m, trial.rho, trial.index) not in done)
+            if todo:
+                keep = todo if (trial.rho, trial.index) in drawn else ()
+                tasks.append(Task(trial, todo, study, args.max_time, keep, tag))
+        totals.append(sum(len(t.methods) for t in tasks if t.tag == tag))
+    try:
+        engine = make_engine(args.engine, args.workers, args.address)
+    except (RuntimeError, ValueError) as err:
+        parser.error(str(err))
+    start, cpu = time.monotonic(), [0.0] * len(grid)
+    files, writers = [], []
+    for out in folders:
+        csv_path = out / "runs.csv"
+        new_file = not csv_path.exists()
+        f = csv_path.open("a", newline="")
         writer = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
         if new_file:
             writer.writeheader()
-        bar = tqdm(total=len(jobs), unit="run", desc="study", dynamic_ncols=True, file=sys.stderr)
-        failures = 0
-        with get_context("spawn").Pool(max(1, args.workers)) as pool:
-            # A worker takes all methods of a trial at once, and builds the trial's world only once.
-            chunk = max(1, len(args.methods))
-            for record in pool.imap_unordered(_job, jobs, chunksize=chunk):
-                writer.writerow(record)
-                f.flush()  # an interrupted study loses nothing
+        files.append(f)
+        writers.append(writer)
+    failures = 0
+    bar = tqdm(total=sum(totals), unit="run", desc=f"study ({engine.name})", dynamic_ncols=True, file=sys.stderr)
+    try:
+        for finished in engine.run(tasks):
+            cpu[finished.tag] += finished.cpu_s
+            out = folders[finished.tag]
+            for record in finished.records:
+                path = record.pop("path", None)
+                if path is not None:  # saved beside runs.csv, so a resumed study can still draw it
+                    np.save(_path_file(out, record["rho"], record["index"], record["method"]), path)
+                writers[finished.tag].writerow(record)
                 failures += not record["success"]
                 bar.set_postfix(failed=failures)
                 bar.update()
+            files[finished.tag].flush()  # an interrupted study loses nothing
+    finally:
         bar.close()
-    rows = [r for r in read_runs(csv_path) if r["method"] in args.methods and r["rho"] in args.densities]
-    write_tables(out, rows, args.densities, args.methods)
-    write_plots(out, rows, args.densities, args.methods)
-    paths = write_path_plots(out, trials, args.methods, study)
-    print((out / "table.md").read_text())
-    print(f"montecarlo: {len(jobs)} runs in {time.monotonic() - start:.0f} s; wrote {out}/runs.csv, table.md, "
-          f"table.csv, metrics.png{', paths.png' if paths else ''}")
+        for f in files:
+            f.close()
+        description = engine.describe()
+        engine.close()
+    wall = time.monotonic() - start
+    all_rows = []
+    for tag, (setting, out) in enumerate(zip(grid, folders)):
+        rows = [r for r in read_runs(out / "runs.csv") if r["method"] in args.methods and r["rho"] in args.densities]
+        all_rows.append(rows)
+        write_tables(out, rows, args.densities, args.methods)
+        write_plots(out, rows, args.densities, args.methods)
+        write_path_plots(out, trials, args.methods, with_setting(base_study, setting))
+        write_summary(out / "summary.json", [labels[tag]], [setting], args, description, runs, [rows], wall,
+                      cpu[tag], totals[tag])
+    if len(grid) > 1:
+        lines = [f"# Sweep: {len(grid)} settings x {len(trials)} trials x {len(args.methods)} methods", "",
+                 "Each setting's Table I is in its folder:", ""]
+        lines += [f"- `{f.name}/table.md`: {label}" for f, label in zip(folders, labels)]
+        lines += [""] + sweep_differences(all_rows, labels, args.densities, args.methods)
+        (top / "sweep.md").write_text("\n".join(lines) + "\n")
+        write_summary(top / "summary.json", labels, grid, args, description, runs, all_rows, wall, sum(cpu),
+                      sum(totals))
+        print((top / "sweep.md").read_text())
+    else:
+        print((top / "table.md").read_text())
+    print(f"montecarlo: {sum(totals)} runs in {wall:.0f} s on {args.engine}; wrote "
+          f"{', '.join(str(f) for f in folders)} (runs.csv, table.md, table.csv, metrics.png, summary.json)"
+          f"{' and ' + str(top / 'sweep.md') if len(grid) > 1 else ''}")
     return 0
+
+
+def write_summary(path: Path, labels, grid, args, engine: dict, runs: int, settings_rows, wall: float, cpu: float,
+                  new_runs: int) -> None:
+    """``summary.json``: what was run (settings, seeds, engine), how long it took, and which runs failed."""
+    import json
+
+    failed = [{"setting": label, "rho": r["rho"], "index": r["index"], "method": r["method"], "outcome": r["outcome"]}
+              for label, rows in zip(labels, settings_rows) for r in rows if not r["success"]]
+    summary = {
+        "settings": [{"label": label, "parameters": {f"{n}.{p}": v for (n, p), v in s.items()}}
+                     for label, s in zip(labels, grid)],
+        "trials": {"seed": args.seed, "runs_per_density": runs, "densities": args.densities, "methods": args.methods,
+                   "max_time_s": args.max_time},
+        "engine": engine,
+        "runs": sum(len(rows) for rows in settings_rows), "new_runs": new_runs,
+        "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
+        "runs_per_minute": round(60.0 * new_runs / wall, 2) if wall > 0 and new_runs else None,
+        "failures": {"count": len(failed), "runs": failed},
+    }
+    path.write_text(json.dumps(summary, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -47,7 +47,8 @@ class RunRules:
 
     speed_for_timeout: float = setting(0.25, "a run times out after its shortest path at this speed ...", "m/s")
     timeout_margin: float = setting(30.0, "... plus this", "s")
-    stuck_seconds: float = setting(25.0, "no stuck_distance of progress in this long: stuck", "s")
+    stuck_seconds: float = setting(90.0, "no stuck_distance of progress in this long: stuck (a backstop: the "
+                                         "controller stalls, recovers and aborts by itself well before)", "s")
     stuck_distance: float = setting(0.3, "progress that resets the stuck clock", "m")
     high_risk: float = setting(0.3, "ground-truth risk above this is a high-risk zone (the paper's threshold)",
                                "0..1")
@@ -197,6 +198,9 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         if decision.state is State.REACHED:
             outcome = "success"
             break
+        if decision.state is State.ABORTED:  # the controller's recoveries did not help: it gave up, and said why
+            outcome = "aborted"
+            break
         # The people walk at the control rate; their bodies glide to the new places over the physics steps.
         sim.move_people(dt)
         for _ in range(physics_steps):
@@ -210,10 +214,11 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         elif t - progress_at > rules.stuck_seconds:
             outcome = "stuck"
             break
-    return _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path)
+    return _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path,
+                   pipeline.controller.recoveries)
 
 
-def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rules, keep_path) -> dict:
+def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rules, keep_path, recoveries) -> dict:
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
     geometry = setting.slope[1]
     col, row = geometry.world_to_cell(path[:, 0], path[:, 1])
@@ -229,6 +234,9 @@ def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rule
         "clearance_m": round(least_clearance, 4) if math.isfinite(least_clearance) else 0.0,
         "collisions": int(chair.contacts), "collided": int(chair.contacts > 0),
         "structure_contacts": chair.contacts_by["structure"], "person_contacts": chair.contacts_by["person"],
+        "contacts_chair_into_person": chair.person_contacts["chair into person"],
+        "contacts_person_into_chair": chair.person_contacts["person into chair"],
+        "recoveries": int(recoveries),
         "high_risk_entry": int((met > 100.0 * rules.high_risk).any()),
         "peak_risk": round(float(met.max()) / 100.0, 4) if met.size else 0.0,
         "time_s": round(t, 2),

@@ -34,25 +34,45 @@ def test_max_takes_the_highest_layer():
     np.testing.assert_allclose(fuse(layers, FusionRule("max")), [[0.3, 0.8]], atol=1e-6)
 
 
-def test_log_odds_with_the_clamp():
-    eps = 0.01
-    # 0.5 carries no evidence; 0 is clamped to eps, so logit(0.01) = -4.595 per zero layer.
-    layers = stack([[50.0, 90.0, 0.0, 100.0]], [[50.0, 90.0, 0.0, 100.0]])
-    fused = fuse(layers, FusionRule("log_odds", log_odds_eps=eps))
-    logit = lambda p: np.log(p / (1 - p))  # noqa: E731
-    sigmoid = lambda z: 1 / (1 + np.exp(-z))  # noqa: E731
-    assert fused[0, 0] == pytest.approx(0.5)
-    assert fused[0, 1] == pytest.approx(sigmoid(2 * logit(0.9)), abs=1e-6)  # 0.9878
-    assert fused[0, 2] == pytest.approx(sigmoid(2 * logit(eps)), abs=1e-7)
-    assert fused[0, 3] == pytest.approx(sigmoid(2 * logit(1 - eps)), abs=1e-6)  # clamped, < 1
-    assert fused[0, 3] < 1.0
+def logit(p):
+    return np.log(p / (1 - p))
 
 
-def test_log_odds_dilutes_a_lone_non_obstacle_hazard():
-    # Slope at 80 among three safe layers: log-odds nearly erases it, Noisy-OR keeps it.
-    layers = stack([[80.0]], [[0.0]], [[0.0]], [[0.0]])
-    assert fuse(layers, FusionRule("log_odds", log_odds_eps=0.01))[0, 0] < 0.01
-    assert fuse(layers, FusionRule("noisy_or"))[0, 0] == pytest.approx(0.8)
+def sigmoid(z):
+    return 1 / (1 + np.exp(-z))
+
+
+L0 = logit(0.01)  # the prior's log-odds, -4.595
+
+
+def test_log_odds_by_hand_against_the_prior():
+    # Four layers per cell. (0) all safe: the prior itself, 1 % as published. (1) one hazard of 0.5
+    # alone: itself. (2) two agreeing 0.5 hazards: l0 + 2 (0 - l0) = -l0, 0.99. (3) 0.2 and 0.3: each adds
+    # its evidence over the prior. (4) a slope at 0.8 among three safe layers: 0.8, not drowned.
+    layers = stack([[0.0, 50.0, 50.0, 20.0, 80.0]], [[0.0, 0.0, 50.0, 30.0, 0.0]], [[0.0, 0.0, 0.0, 0.0, 0.0]],
+                   [[0.0, 0.0, 0.0, 0.0, 0.0]])
+    fused = fuse(layers, FusionRule("log_odds", log_odds_prior=0.01, log_odds_eps=0.001))
+    assert fused[0, 0] == pytest.approx(0.01, abs=1e-6)
+    assert to_risk_percent(fused)[0, 0] == 1
+    assert fused[0, 1] == pytest.approx(0.5, abs=1e-6)
+    assert fused[0, 2] == pytest.approx(sigmoid(-L0), abs=1e-6) and fused[0, 2] == pytest.approx(0.99, abs=1e-6)
+    assert fused[0, 3] == pytest.approx(sigmoid(L0 + (logit(0.2) - L0) + (logit(0.3) - L0)), abs=1e-5)  # 0.914
+    assert fused[0, 4] == pytest.approx(0.8, abs=1e-6)
+
+
+def test_log_odds_of_a_lethal_obstacle_and_of_a_layer_at_100():
+    # A lethal static cell stays 1.0 (the obstacle rule); a slope layer at 100 alone is clamped to 1 - eps.
+    layers = stack([[0.0, 100.0]], [[100.0, 0.0]])
+    fused = fuse(layers, FusionRule("log_odds", log_odds_prior=0.01, log_odds_eps=0.001), lethal_layers=[False, True])
+    assert fused[0, 0] == 1.0
+    assert fused[0, 1] == pytest.approx(0.999, abs=1e-6) and to_risk_percent(fused)[0, 1] == 100
+
+
+def test_log_odds_layers_below_the_prior_add_no_evidence():
+    # 0 and 0.5 % are both at or below p0 = 1 %: the same as no layer at all.
+    one = fuse(stack([[40.0]]), FusionRule("log_odds"))
+    four = fuse(stack([[40.0]], [[0.0]], [[0.5]], [[1.0]]), FusionRule("log_odds"))
+    assert four[0, 0] == pytest.approx(one[0, 0]) == pytest.approx(0.4, abs=1e-6)
 
 
 @pytest.mark.parametrize("method", FUSION_METHODS)
@@ -75,7 +95,7 @@ def test_none_is_zero_except_lethal_obstacles():
 def test_lethal_in_a_non_obstacle_layer_is_not_forced_under_log_odds():
     layers = stack([[100.0]], [[0.0]])
     fused = fuse(layers, FusionRule("log_odds", log_odds_eps=0.01), lethal_layers=[False, False])
-    assert fused[0, 0] == pytest.approx(0.5)  # logit(0.99) + logit(0.01) = 0
+    assert fused[0, 0] == pytest.approx(0.99)  # clamped to 1 - eps, not forced to 1
 
 
 def test_unknown_cells_count_as_unknown_risk():
@@ -108,6 +128,8 @@ def test_bad_arguments_are_rejected():
         fuse(stack([[0.0]]), FusionRule("max"), lethal_layers=[True, False])
     with pytest.raises(ValueError, match="log_odds_eps"):
         fuse(stack([[0.0]]), FusionRule("log_odds", log_odds_eps=0.0))
+    with pytest.raises(ValueError, match="log_odds_prior"):
+        fuse(stack([[0.0]]), FusionRule("log_odds", log_odds_prior=0.0))
 
 
 def test_risk_percent_rounds_halves_up():

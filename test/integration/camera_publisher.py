@@ -6,6 +6,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from lrm_nav.core.camera import Intrinsics
+from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 
 # 20 x 20 pixels, focal length 20: a camera 2 m up looking straight down sees x, y in [-0.95, 0.95].
@@ -17,12 +18,12 @@ class CameraPublisher:
     def __init__(self, node, ns="/camera", intrinsics=LOOK_DOWN):
         self.node = node
         self.intrinsics = intrinsics
-        qos = qos_profile_sensor_data
+        qos = IMAGE_RELIABLE_QOS  # as the RealSense and Orbbec drivers publish
         self.depth = node.create_publisher(Image, f"{ns}/depth/image_raw", qos)
         self.color = node.create_publisher(Image, f"{ns}/color/image_raw", qos)
         self.labels = node.create_publisher(Image, f"{ns}/segmentation/image_raw", qos)
         self.info = node.create_publisher(CameraInfo, f"{ns}/color/camera_info", qos)
-        self.odom = node.create_publisher(Odometry, "/odom", qos)
+        self.odom = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
 
     def publish_odom(self, x=0.0, y=0.0, frame="map"):
         msg = Odometry()

@@ -76,9 +76,11 @@ def test_recorded_field_bag_through_layers_fusion_and_controller(ros, launch):
     status = ros.collect(String, "/lrm/mission/status", LIVE_QOS)
     cmds = ros.collect(Twist, "/cmd_vel", LIVE_QOS)
     nodes = [
-        (launch("terrain_layer", params_file=node_files("terrain_layer"), params={"label_source": "topic"}),
-         "terrain from"),
-        (launch("dynamic_layer", params_file=node_files("dynamic_layer")), "moving hazards"),
+        # The bag's cameras were recorded best effort: the layers subscribe as image_qos sensor_data says.
+        (launch("terrain_layer", params_file=node_files("terrain_layer"),
+                params={"label_source": "topic", "image_qos": "sensor_data"}), "terrain from"),
+        (launch("dynamic_layer", params_file=node_files("dynamic_layer"), params={"image_qos": "sensor_data"}),
+         "moving hazards"),
         (launch("risk_fusion", params_file=node_files("risk_fusion"),
                 params={"required_layers": ["terrain", "dynamic"]}), "fusing"),
         (launch("mppi_controller", params_file=node_files("mppi_controller")), "MPPI 1000 x 40"),

@@ -139,3 +139,24 @@ def test_base_watchdog_clamp_and_bad_commands(ros, launch):
     timer.cancel()
     msg = odom[-1]
     assert msg.header.frame_id == "map" and msg.child_frame_id == "base_link"
+
+
+def test_a_chair_that_cannot_get_on_says_it_is_stalled_and_why_then_gives_up(ros, launch):
+    fused = FusedMapFromOdom(ros)
+    x, y = WORLD.cell_centers()
+    fused.risk[(np.abs(x - 2.0) < 0.35)] = 100.0  # a wall right across the world: no way to the goal
+    statuses = ros.collect(String, "/lrm/mission/status", LIVE_QOS)
+    goal_pub = ros.node.create_publisher(PoseStamped, "/goal_pose", 10)
+    launch("q500m_base", params={"backend": "fake"})
+    controller = launch("mppi_controller", params={"stall_timeout": 2.0, "recovery_wait": 1.0, "max_recoveries": 1,
+                                                   "rate": 10.0})
+    assert wait_for(lambda: len(fused.odom) > 5, 20.0)
+    states = lambda: [json.loads(s.data) for s in statuses]  # noqa: E731
+    assert wait_for(lambda: (goal_pub.publish(goal(4.0, 0.0)), any(s["state"] != "aborted" for s in states()))[1],
+                    10.0, interval=0.5), controller.log()
+    assert wait_for(lambda: any(s["state"] == "stalled" for s in states()), 15.0), controller.log()
+    stalled = next(s for s in states() if s["state"] == "stalled")
+    assert stalled["reason"].startswith("stalled (no route past lethal cells): recovery 1: waiting")
+    assert wait_for(lambda: states()[-1]["state"] == "aborted", 30.0), [s["reason"] for s in states()[-3:]]
+    assert "1 recovery did not get the chair nearer the goal" in states()[-1]["reason"]
+    assert "mission: stalled: stalled (no route past lethal cells)" in controller.log()

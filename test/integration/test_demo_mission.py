@@ -54,3 +54,46 @@ def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain,
     assert counts["/cam_left/depth/image_raw"] < counts["/lrm/risk/fused"] / 5  # cameras at a reduced rate
     images = recorders[0].write(tmp_path / "pictures")
     assert len(images) == 1 and Path(images[0]).stat().st_size > 20_000
+
+
+def test_a_person_crossing_the_chairs_path_is_let_by_and_the_mission_reached(tmp_path, ros_domain, monkeypatch):
+    """A person who notices the chair late paces to and fro across its way south from triage; the chair
+    waits or goes round, never touches them, and reaches both goals."""
+    import json
+    import time
+
+    from geometry_msgs.msg import PoseArray
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Int32
+
+    from lrm_nav.io.spin import BackgroundNode
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain))
+    layout = load_layout()
+    layout["walkers"] = [{"waypoints": [[-26.5, -1.8], [-21.5, -1.8]], "speed": 1.0, "phase": 1.0, "kind": "late"}]
+    layout_file = tmp_path / "layout.yaml"
+    layout_file.write_text(yaml.safe_dump(layout))
+    world = generate_world(1, 1.0, layout)
+    files = write_world(world, tmp_path / "world")
+    (tmp_path / "missions.yaml").write_text(yaml.safe_dump({"missions": {"crossing": {
+        "start": "triage", "goals": [[-24.0, -4.0], [-22.0, -4.5]], "timeout": 90.0}}}))
+    spec = bringup_spec(world, files, "noisy_or", ["crossing"], 0.3, camera_size=(48, 36))
+    spec["missions_file"] = str(tmp_path / "missions.yaml")
+    next(n for n in spec["nodes"] if n["executable"] == "field_sim")["params"]["layout"] = str(layout_file)
+    path = tmp_path / "bringup.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    with BackgroundNode("crossing_watcher", domain_id=ros_domain) as watcher:
+        people = watcher.collect(PoseArray, "/lrm/sim/people", 10)
+        odom = watcher.collect(Odometry, "/odom", 10)
+        contacts = watcher.collect(Int32, "/lrm/sim/contacts", 10)
+        code, results = run(path, log_dir=tmp_path / "logs", quiet=True)
+        time.sleep(0.2)
+    logs = "\n".join(p.read_text()[-3000:] for p in (tmp_path / "logs").glob("*.log"))
+    assert code == 0 and results[0].reached, (results[0].reason if results else None, logs)
+    # The person did cross the chair's way while it drove: within 2 m of it (the people are stamped with
+    # the odometry they were placed beside).
+    chair = {(o.header.stamp.sec, o.header.stamp.nanosec): o.pose.pose.position for o in odom}
+    gaps = [min(((q.position.x - c.x) ** 2 + (q.position.y - c.y) ** 2) ** 0.5 for q in m.poses)
+            for m in people if (c := chair.get((m.header.stamp.sec, m.header.stamp.nanosec))) is not None]
+    assert gaps and min(gaps) < 2.0, min(gaps, default=None)
+    assert contacts and contacts[-1].data == 0, json.dumps([c.data for c in contacts[-5:]])

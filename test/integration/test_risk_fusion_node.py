@@ -107,7 +107,8 @@ risk_fusion:
     stale_timeout: 0.5
     required_layers: [slope, terrain, static, dynamic]
     unknown_risk: {UNKNOWN_RISK}
-    log_odds_eps: 0.01
+    log_odds_prior: 0.01
+    log_odds_eps: 0.001
 """)
     return path
 

@@ -2,6 +2,7 @@
 and declares exactly the parameters of its settings class, with their defaults."""
 
 import pytest
+from rclpy._rclpy_pybind11 import NodeNameNonExistentError
 from dem_files import geographic_dem
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
@@ -62,8 +63,11 @@ def test_node_starts_from_its_config(node, launch, ros, tmp_path):
     graph = ros.node
 
     def endpoints():
-        pubs = {(t, ty) for t, types in graph.get_publisher_names_and_types_by_node(node, "/") for ty in types}
-        subs = {(t, ty) for t, types in graph.get_subscriber_names_and_types_by_node(node, "/") for ty in types}
+        try:
+            pubs = {(t, ty) for t, types in graph.get_publisher_names_and_types_by_node(node, "/") for ty in types}
+            subs = {(t, ty) for t, types in graph.get_subscriber_names_and_types_by_node(node, "/") for ty in types}
+        except NodeNameNonExistentError:  # the graph has not heard of the node yet: ask again
+            return None
         ours = lambda pairs: {p for p in pairs if p[0] not in ("/rosout", "/parameter_events")}  # noqa: E731
         return {"out": ours(pubs), "in": ours(subs)}
 

@@ -12,6 +12,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from lrm_nav.core.camera import depth_from_millimetres
 from lrm_nav.core.grid import quantise_risk
 from lrm_nav.core.pipeline import Pipeline, as_published
+from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
 from lrm_nav.io.config import load_cost_table, node_files
 from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
@@ -84,9 +85,9 @@ def test_one_camera_frame_gives_the_studys_terrain_and_dynamic_windows(ros, laun
     static_pub.publish(msg_from_grid(setting.static[0], setting.static[1], "map"))
     ns = f"/{shot.camera}"
     pubs = {"odom": node.create_publisher(Odometry, "/odom", qos_profile_sensor_data),
-            "info": node.create_publisher(CameraInfo, f"{ns}/color/camera_info", qos_profile_sensor_data),
-            "depth": node.create_publisher(Image, f"{ns}/depth/image_raw", qos_profile_sensor_data),
-            "labels": node.create_publisher(Image, f"{ns}/segmentation/image_raw", qos_profile_sensor_data)}
+            "info": node.create_publisher(CameraInfo, f"{ns}/color/camera_info", IMAGE_RELIABLE_QOS),
+            "depth": node.create_publisher(Image, f"{ns}/depth/image_raw", IMAGE_RELIABLE_QOS),
+            "labels": node.create_publisher(Image, f"{ns}/segmentation/image_raw", IMAGE_RELIABLE_QOS)}
     time.sleep(1.0)
 
     def publish():

@@ -1,41 +1,154 @@
-"""SegFormer through transformers, loaded from a local folder: a real forward pass on a tiny model."""
+"""SegFormer, a real forward pass on a tiny random model: torch from its Hugging Face folder, ONNX Runtime
+from the file scripts/export_segformer writes from it; classes at logit resolution, and the terrain
+layer's grid from them against the full-size upsample reference."""
+
+import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from segformer_model import tiny_segformer
 
-from lrm_nav.io.segformer import SegformerSegmenter, SegmenterError, resolve_device
+from lrm_nav.io.segformer import (PROVIDERS, SegformerSegmenter, SegmenterError, backend_for, pick_providers,
+                                  resolve_device)
+
+TRT, CUDA, CPU = PROVIDERS
 
 
-def test_forced_class_comes_out_everywhere(tmp_path):
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """A tiny random model, and its export (fp32 and int8) through scripts/export_segformer's code."""
+    folder = tmp_path_factory.mktemp("model")
+    tiny_segformer(folder / "hf", seed=3, input_size=64)
+    done = subprocess.run([sys.executable, "-m", "lrm_nav.export_segformer", str(folder / "hf"),
+                           str(folder / "model.onnx"), "--int8"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return folder, done.stdout
+
+
+def test_forced_class_comes_out_everywhere_at_logit_resolution(tmp_path):
     folder = tiny_segformer(tmp_path / "grass", force_class=9)
-    seg = SegformerSegmenter(folder, device="auto")
+    seg = SegformerSegmenter(folder, "auto", "auto")
     assert seg.device == "cpu" and seg.num_labels == 150 and seg.input_size == (64, 64)
-    assert seg.id2label[9] == "grass"
+    assert seg.id2label[9] == "grass" and seg.backend == "torch" and seg.runs_on == "torch on cpu"
     rng = np.random.default_rng(0)
     images = [rng.integers(0, 256, (48, 64, 3), dtype=np.uint8), rng.integers(0, 256, (30, 40, 3), dtype=np.uint8)]
-    out = seg.segment(images)  # two cameras, one forward pass, each back at its own size
-    assert [o.shape for o in out] == [(48, 64), (30, 40)]
-    assert all((o == 9).all() for o in out)
+    out = seg.segment(images)  # two cameras, one forward pass, each at the logits' 16 x 16
+    assert [o.shape for o in out] == [(16, 16), (16, 16)]
+    assert all((o.classes == 9).all() for o in out)
+    assert [o.shape for o in seg.segment_full(images)] == [(48, 64), (30, 40)]  # the reference: full size
 
 
 def test_a_random_model_gives_varied_valid_ids_that_depend_on_the_image(tmp_path):
-    seg = SegformerSegmenter(tiny_segformer(tmp_path / "random", seed=1), device="cpu")
+    seg = SegformerSegmenter(tiny_segformer(tmp_path / "random", seed=1), "cpu", "auto")
     rng = np.random.default_rng(1)
     a = rng.integers(0, 256, (64, 64, 3), dtype=np.uint8)
-    out_a = seg.segment([a])[0]
+    out_a = seg.segment([a])[0].classes
     assert out_a.dtype == np.int32 and out_a.min() >= 0 and out_a.max() < 150
-    out_b = seg.segment([255 - a])[0]
+    out_b = seg.segment([255 - a])[0].classes
     assert not np.array_equal(out_a, out_b)  # the model really looked at the pixels
 
 
-def test_missing_model_is_a_clear_error(tmp_path):
+def test_the_onnx_export_gives_torchs_classes_and_says_so(exported):
+    folder, printed = exported
+    meta = json.loads((folder / "model.json").read_text())
+    assert meta["id2label"]["9"] == "grass" and meta["input_size"] == [64, 64] and meta["opset"] >= 17
+    assert "classes agree on 100.000% of pixels" in printed
+    assert "(dynamic int8): classes agree with fp32 on" in printed and (folder / "model.int8.onnx").is_file()
+    torch_seg = SegformerSegmenter(folder / "hf", "cpu", "auto")
+    onnx_seg = SegformerSegmenter(folder / "model.onnx", "auto", "auto")
+    assert onnx_seg.backend == "onnxruntime" and onnx_seg.runs_on == "ONNX Runtime on CPU"
+    rng = np.random.default_rng(2)
+    images = [rng.integers(0, 256, (120, 160, 3), dtype=np.uint8) for _ in range(3)]  # a batch of three
+    for a, b in zip(torch_seg.segment(images), onnx_seg.segment(images)):
+        assert np.array_equal(a.classes, b.classes)
+    int8 = SegformerSegmenter(folder / "model.int8.onnx", "cpu", "auto")
+    assert int8.segment(images[:1])[0].shape == (16, 16)
+
+
+def test_the_layer_from_logit_resolution_agrees_with_the_full_upsample(exported):
+    """On simulated frames of the field hospital (the sim's RGB), the terrain window built from classes
+    at logit resolution and the one built from full-size classes agree on at least 99% of observed cells."""
+    from lrm_nav.core.layers.terrain import TerrainMapper
+    from lrm_nav.core.pipeline import TerrainStage
+    from lrm_nav.io.config import load_cost_table, load_settings, load_stack, node_files
+    from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
+    from lrm_nav.sim.world import generate_world
+    from lrm_nav.world_files import load_layout
+
+    folder, _ = exported
+    seg = SegformerSegmenter(folder / "model.onnx", "cpu", "auto")
+    world = generate_world(4, 2.0, load_layout())
+    settings = load_settings(FieldSimSettings, "field_sim", node_files("field_sim"),
+                             {"camera_width": 160, "camera_height": 120})  # the rig the layers know
+    stack = load_stack()
+    table = load_cost_table(None, seg.id2label)
+    stage = TerrainStage(stack.terrain, table)
+    low, full = (TerrainMapper(table, stack.terrain.camera.window, stack.terrain.terrain) for _ in range(2))
+    agree = observed = 0
+    for i, start in enumerate([(-24.0, 0.0, 0.0), (-10.0, 3.0, 1.5), (0.0, 0.0, -0.5), (10.0, -3.0, 3.0)]):
+        sim = FieldSimulation(world, settings, start)
+        base = sim.base_pose()
+        for shot in sim.shoot(float(i), base):
+            depth = shot.depth_mm.astype(np.float32) / 1000.0
+            depth[shot.depth_mm == 0] = np.nan
+            camera = stage.cameras[shot.camera]
+            low.add_frame(camera, seg.segment([shot.rgb])[0], depth, sim.intrinsics, base, float(i))
+            full.add_frame(camera, seg.segment_full([shot.rgb])[0], depth, sim.intrinsics, base, float(i))
+        a, _ = low.window(start[0], start[1], float(i))
+        b, _ = full.window(start[0], start[1], float(i))
+        seen = np.isfinite(a) | np.isfinite(b)
+        observed += int(seen.sum())
+        agree += int((seen & ((a == b) | (np.isnan(a) & np.isnan(b)))).sum())
+    assert observed > 500 and agree / observed >= 0.99, (agree, observed)
+
+
+def test_class_scores_give_the_upsampled_argmax_at_any_pixel(exported):
+    # Every pixel of a 120 x 160 image, from 16 x 16 scores: the same class as the full upsample.
+    folder, _ = exported
+    seg = SegformerSegmenter(folder / "model.onnx", "cpu", "auto")
+    image = np.random.default_rng(5).integers(0, 256, (120, 160, 3), dtype=np.uint8)
+    rows, cols = np.nonzero(np.ones((120, 160), bool))
+    sampled = seg.segment([image])[0].at(rows, cols, (120, 160)).reshape(120, 160)
+    reference = seg.segment_full([image])[0]
+    assert np.mean(sampled == reference) > 0.999
+
+
+def test_providers_are_the_best_present_with_the_cpu_to_fall_back_on():
+    assert pick_providers("auto", [CPU, CUDA, TRT]) == [TRT, CUDA, CPU]
+    assert pick_providers("auto", [CUDA, CPU]) == [CUDA, CPU]
+    assert pick_providers("auto", ["AzureExecutionProvider", CPU]) == [CPU]
+    assert pick_providers("cpu", [TRT, CUDA, CPU]) == [CPU]
+    assert pick_providers("cuda", [CUDA, CPU]) == [CUDA, CPU]
+    with pytest.raises(SegmenterError, match="asked for, but ONNX Runtime has only"):
+        pick_providers("cuda", [CPU])
+    with pytest.raises(SegmenterError, match="device must be"):
+        pick_providers("gpu", [CPU])
+
+
+def test_the_backend_follows_the_model_file():
+    assert backend_for("m/model.onnx", "auto") == "onnxruntime" and backend_for("m/segformer-b0", "auto") == "torch"
+    with pytest.raises(SegmenterError, match="ONNX Runtime runs an .onnx file"):
+        backend_for("m/segformer-b0", "onnxruntime")
+    with pytest.raises(SegmenterError, match="backend must be"):
+        backend_for("m/model.onnx", "tensorflow")
+
+
+def test_missing_or_broken_models_are_a_clear_error(tmp_path):
     with pytest.raises(SegmenterError, match="no SegFormer model at"):
-        SegformerSegmenter(tmp_path / "nothing", "cpu")
+        SegformerSegmenter(tmp_path / "nothing", "cpu", "auto")
     (tmp_path / "broken").mkdir()
     (tmp_path / "broken" / "config.json").write_text("{}")
     with pytest.raises(SegmenterError):
-        SegformerSegmenter(tmp_path / "broken", "cpu")
+        SegformerSegmenter(tmp_path / "broken", "cpu", "auto")
+    with pytest.raises(SegmenterError, match="no ONNX model at"):
+        SegformerSegmenter(tmp_path / "none.onnx", "cpu", "auto")
+    (tmp_path / "bad.onnx").write_bytes(b"not a model")
+    (tmp_path / "bad.json").write_text(json.dumps({"id2label": {"0": "wall"}, "input_size": [64, 64],
+                                                   "image_mean": [0, 0, 0], "image_std": [1, 1, 1]}))
+    with pytest.raises(SegmenterError, match="cannot load ONNX model"):
+        SegformerSegmenter(tmp_path / "bad.onnx", "cpu", "auto")
 
 
 def test_cuda_asked_for_without_a_gpu():

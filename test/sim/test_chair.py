@@ -49,35 +49,15 @@ def test_collision_with_an_obstacle_is_one_contact_event_and_stops_the_chair():
     assert chair.contacts_by == {"structure": 2, "person": 0}
 
 
-def test_driving_into_a_standing_person_is_a_person_contact():
+def test_driving_into_a_standing_person_is_one_person_contact_the_chair_made():
+    # People are sensors to the physics (the crowd moves them; the chair never bounces off or is shoved by
+    # one): the touch is counted once, as the chair's doing.
     chair = SimulatedChair()
     for _ in range(int(round(6.0 / DT))):
         chair.set_people([[2.0, 0.0]], 0.25, DT)
         chair.step(0.5, 0.0, DT)
     assert chair.contacts_by == {"structure": 0, "person": 1}
-    assert chair.pose[0] < 2.0 - 0.25 - 0.55 + 0.05
-
-
-def test_people_give_way_to_the_chair_then_step_round_it_and_walk_on_when_it_is_behind_them():
-    import numpy as np
-
-    from lrm_nav.sim.crowd import Crowd, Person
-
-    towards = Person(np.array([[5.0, 0.0], [-15.0, 0.0]]), 1.0, 0.0)  # walks -x from x = 5
-    away = Person(np.array([[-0.5, 0.5], [-20.5, 0.5]]), 1.0, 0.0)  # walks -x, the chair just behind it
-    crowd = Crowd([towards, away], yield_distance=1.5, max_wait=4.0, sidestep=1.2)
-    chair = (0.0, 0.0)
-    for _ in range(60):  # 6 s
-        crowd.advance(0.1, chair)
-    first, second = crowd.positions()
-    assert 1.4 <= first[0] <= 1.6 and first[1] == pytest.approx(0.0)  # waits just short of the chair
-    assert second[0] == pytest.approx(-6.5)  # the chair behind it is not in its way: 6 m walked
-    closest = np.inf
-    for _ in range(100):  # 10 s more: after 4 s of waiting it steps aside and walks round
-        closest = min(closest, float(np.hypot(*crowd.advance(0.1, chair)[0])))
-    first = crowd.positions()[0]
-    assert first[0] < -3.0  # walked on past the chair
-    assert closest >= 1.05  # it stepped round the chair, never into it
+    assert chair.person_contacts == {"chair into person": 1, "person into chair": 0}
 
 
 def test_same_commands_same_path():

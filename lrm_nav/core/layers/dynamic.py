@@ -115,9 +115,8 @@ class DynamicMapper:
         window = self.hits.recentre(x0, y0)
         self.free.recentre(x0, y0)
         s = self.settings
-        proj = camera.back_project(depth_m, intrinsics, base_in_world, s.depth)
-        steep = camera.steep_surface(depth_m, intrinsics, base_in_world, self._max_ground_angle)[proj.mask]
-        band = (proj.height >= s.z_min) & (proj.height <= s.z_max) & steep
+        proj = camera.back_project(depth_m, intrinsics, base_in_world, s.depth, self._max_ground_angle)
+        band = (proj.height >= s.z_min) & (proj.height <= s.z_max) & proj.steep
         cells = proj.cells(window, band)
         counts = np.bincount(cells[cells >= 0], minlength=window.width * window.height)
         detected = (counts >= s.min_points).reshape(window.shape) & ~self._near_static(window)

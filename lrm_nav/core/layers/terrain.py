@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3, max_into_grid
+from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import WindowSettings
 from lrm_nav.core.layers.rolling import RollingGrid
 from lrm_nav.core.settings import nested, setting
@@ -88,12 +89,15 @@ class TerrainMapper:
 
     def add_frame(self, camera: DepthCamera, labels: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics,
                   base_in_world: Pose3, now: float) -> int:
-        """Fold one camera's frame into the window (centred on the chair); returns the cells it set."""
-        if labels.shape != depth_m.shape:
+        """Fold one camera's frame into the window (centred on the chair); returns the cells it set.
+
+        ``labels``: class ids of the depth image's size, or a model's ``ClassScores`` at its own resolution,
+        sampled at the back-projected depth pixels only (never upsampled to the image)."""
+        if not isinstance(labels, ClassScores) and labels.shape != depth_m.shape:
             raise ValueError(f"label image {labels.shape[::-1]} and depth image {depth_m.shape[::-1]} differ in size")
         self.grid.recentre(base_in_world.translation[0], base_in_world.translation[1])
         proj = camera.back_project(depth_m, intrinsics, base_in_world, self.settings.depth)
-        cost = self.table.lookup(labels[proj.mask])
+        cost = self.table.lookup(sample_labels(labels, proj))
         # Dropped classes, and anything above the chair's clearance (an awning, a tent roof), say nothing.
         keep = np.isfinite(cost) & (proj.height <= self.settings.max_height)
         frame = max_into_grid(self.grid.geometry, proj.cells(self.grid.geometry, keep), cost[keep])
@@ -105,3 +109,62 @@ class TerrainMapper:
         """(cost grid 0..100 with NaN unknown, geometry) around the chair at (x, y)."""
         geometry = self.grid.recentre(x, y)
         return self.grid.recent(now, self.settings.memory), geometry
+
+
+class ClassScores:
+    """A segmentation model's class scores at its own output resolution (SegFormer: a quarter of its input),
+    for an image of another size: ``at`` gives the class of any of that image's pixels exactly as argmax
+    over the scores bilinearly upsampled to the image's size would (align_corners false, as PyTorch's
+    ``interpolate``), without upsampling: where the four score pixels around a pixel agree, a convex
+    combination of their scores has the same argmax; only between differing ones are the scores blended."""
+
+    def __init__(self, scores: np.ndarray):
+        self.scores = np.ascontiguousarray(scores, dtype=np.float32)  # (classes, rows, cols)
+        if self.scores.ndim != 3 or min(self.scores.shape) < 1:
+            raise ValueError(f"class scores must be (classes, rows, cols), got {self.scores.shape}")
+        self.classes = self.scores.argmax(axis=0).astype(np.int32)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.classes.shape
+
+    def at(self, rows: np.ndarray, cols: np.ndarray, image_shape) -> np.ndarray:
+        """The class (int32) of pixels (rows, cols) of an image of ``image_shape`` (h, w)."""
+        out = np.empty(rows.shape, np.int32)
+        _classes_at(self.scores, self.classes, rows.astype(np.int64), cols.astype(np.int64),
+                    int(image_shape[0]), int(image_shape[1]), out)
+        return out
+
+
+@jit
+def _classes_at(scores, classes, rows, cols, h, w, out):
+    n_classes, lh, lw = scores.shape
+    sy_scale, sx_scale = lh / h, lw / w
+    for i in range(rows.size):
+        sy = max((rows[i] + 0.5) * sy_scale - 0.5, 0.0)
+        sx = max((cols[i] + 0.5) * sx_scale - 0.5, 0.0)
+        y0, x0 = min(int(sy), lh - 1), min(int(sx), lw - 1)
+        y1, x1 = min(y0 + 1, lh - 1), min(x0 + 1, lw - 1)
+        fy, fx = sy - y0, sx - x0
+        c = classes[y0, x0]
+        if classes[y0, x1] == c and classes[y1, x0] == c and classes[y1, x1] == c:
+            out[i] = c
+            continue
+        w00, w01 = (1.0 - fy) * (1.0 - fx), (1.0 - fy) * fx
+        w10, w11 = fy * (1.0 - fx), fy * fx
+        best, best_value = 0, -np.inf
+        for k in range(n_classes):
+            value = (w00 * scores[k, y0, x0] + w01 * scores[k, y0, x1] + w10 * scores[k, y1, x0]
+                     + w11 * scores[k, y1, x1])
+            if value > best_value:
+                best, best_value = k, value
+        out[i] = best
+
+
+def sample_labels(labels, proj) -> np.ndarray:
+    """The class of each back-projected pixel of ``proj`` from ``labels``: class ids of the depth image's
+    size, or a model's ``ClassScores`` at its own resolution."""
+    if isinstance(labels, ClassScores):
+        rows, cols = np.divmod(proj.pixels, proj.shape[1])
+        return labels.at(rows, cols, proj.shape)
+    return np.ascontiguousarray(labels).reshape(-1)[proj.pixels]

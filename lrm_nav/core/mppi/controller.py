@@ -18,6 +18,7 @@ from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.costmap import FootprintCostMap
 from lrm_nav.core.mppi.critics import CriticsSettings
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
+from lrm_nav.core.mppi.recovery import DrivenPath, ProgressChecker, Recovery, RecoverySettings
 from lrm_nav.core.mppi.route import RouteField, RouteSettings, lookahead_point, plan, route_blocked
 from lrm_nav.core.q500m import Q500M_OUTLINE, Footprint
 from lrm_nav.core.settings import check, nested, setting
@@ -30,6 +31,8 @@ class State(enum.Enum):
     ACTIVE = "active"  # tracking the route
     PAUSED = "paused"  # an input is missing or stale: stopped until it is back
     BLOCKED = "blocked"  # every way is blocked now: stopped, looking again
+    STALLED = "stalled"  # no progress for stall_timeout: a recovery (wait, back up, turn, replan) runs
+    ABORTED = "aborted"  # the recoveries did not help: the goal is given up, with the reason
     REACHED = "reached"
 
 
@@ -57,6 +60,7 @@ class ControllerSettings:
                                     "the horizon's reach, v_max * horizon * dt", "m")
     map_timeout: float = setting(0.5, "stop when the newest fused map is older than this", "s")
     odom_timeout: float = setting(0.5, "stop when the newest pose is older than this", "s")
+    recovery: RecoverySettings = nested(RecoverySettings)
 
     def validate(self) -> None:
         if len(self.footprint) not in (2, 3) or min(self.footprint[:2]) <= 0:
@@ -105,6 +109,14 @@ class NavigationController:
         self._route_checked = False  # whether the route has been checked against the newest window
         self._lethal = settings.lethal_cost / 100.0
         self._half_width = self.footprint.width / 2.0 + self.footprint.padding
+        self.progress = ProgressChecker(settings.recovery)
+        self.driven = DrivenPath()
+        self.recovery: Recovery | None = None
+        self.recoveries = 0  # recovery sequences begun for the current goal
+        self._stalls = 0  # stalls in a row, without getting nearer the goal in between
+        self._best_remaining = math.inf  # the least cost-to-go (m) the chair has reached for this goal
+        self._remaining_at_stall = math.inf
+        self._causes: list[str] = []  # what the last cycles' tracking saw, for a stall's reason
 
     # Inputs -------------------------------------------------------------------------------------------
     def set_goal(self, x: float, y: float, yaw: float = 0.0) -> None:
@@ -115,11 +127,21 @@ class NavigationController:
         self.route = None
         self._planned_at = -math.inf
         self.optimizer.reset()
+        self._forget_stalls()
+        self.recoveries = 0
 
     def clear_goal(self) -> None:
         self.goal = None
         self.route = None
         self.optimizer.reset()
+        self._forget_stalls()
+
+    def _forget_stalls(self) -> None:
+        self.progress.reset()
+        self.recovery = None
+        self._stalls = 0
+        self._best_remaining = self._remaining_at_stall = math.inf
+        self._causes.clear()
 
     def set_precomputed(self, name: str, risk: np.ndarray, geometry: GridGeometry) -> None:
         """A latched whole map (slope, static) for the route; risk 0..100, NaN unknown. ValueError (and
@@ -204,14 +226,22 @@ class NavigationController:
         s = self.settings
         if self.goal is None:
             return Decision((0.0, 0.0), State.IDLE, "no goal")
+        reason = None
         if odom_at is None or now - odom_at > s.odom_timeout:
-            return Decision((0.0, 0.0), State.PAUSED, f"no pose for over odom_timeout {s.odom_timeout} s")
-        if map_at is None or now - map_at > s.map_timeout:
-            return Decision((0.0, 0.0), State.PAUSED, f"no fused map for over map_timeout {s.map_timeout} s")
-        return None
+            reason = f"no pose for over odom_timeout {s.odom_timeout} s"
+        elif map_at is None or now - map_at > s.map_timeout:
+            reason = f"no fused map for over map_timeout {s.map_timeout} s"
+        if reason is None:
+            return None
+        # Held by a missing input, not stalled: the progress clock and any recovery start again after it.
+        self.progress.reset()
+        self.recovery = None
+        return Decision((0.0, 0.0), State.PAUSED, reason)
 
     def step(self, pose, velocity, now: float) -> Decision:
-        """What to command at ``pose`` (x, y, yaw) moving at ``velocity`` (v, w), time ``now`` (s)."""
+        """What to command at ``pose`` (x, y, yaw) moving at ``velocity`` (v, w), time ``now`` (s): track the
+        route with MPPI; after ``stall_timeout`` s without progress, a recovery; after ``max_recoveries``
+        stalls in a row without getting nearer the goal, abort."""
         if self.goal is None:
             return Decision((0.0, 0.0), State.IDLE, "no goal")
         if self.costmap is None:
@@ -221,6 +251,76 @@ class NavigationController:
         if distance <= self.settings.goal_tolerance:
             self.clear_goal()
             return Decision((0.0, 0.0), State.REACHED, f"goal reached ({distance:.2f} m)")
+        if self.recovery is None:
+            self.driven.add(pose[0], pose[1])
+            decision = self._track(pose, velocity, now)
+            if not self.progress.stalled(pose[:2], now):
+                return decision
+            cause = self._stall_cause()
+            self._stalls += 1
+            if self._stalls > self.settings.recovery.max_recoveries:
+                n = self.settings.recovery.max_recoveries
+                reason = (f"stalled ({cause}): {n} recover{'y' if n == 1 else 'ies'} did not get the chair nearer "
+                          "the goal")
+                self.clear_goal()
+                return Decision((0.0, 0.0), State.ABORTED, reason)
+            self.recoveries += 1
+            self._remaining_at_stall = self._best_remaining
+            self.recovery = Recovery(self.settings.recovery, cause, self._stalls, now)
+        return self._recover(pose, now)
+
+    def _recover(self, pose, now: float) -> Decision:
+        recovery = self.recovery
+        _, depth, hits = self.costmap.pose_state(*pose)
+        command = recovery.command(pose, now, self.costmap, self.driven, self._route_heading(pose),
+                                   self.settings.mppi.dt, depth, hits)
+        reason = recovery.reason() + (f" ({'; '.join(recovery.skipped)})" if recovery.skipped else "")
+        if recovery.done():
+            # Replan from where the recovery left the chair, and track afresh.
+            self.recovery = None
+            self.route = None
+            self._planned_at = -math.inf
+            self.optimizer.reset()
+            self.progress.reset()
+            self._causes.clear()
+            self.driven.clear()
+        return Decision(command, State.STALLED, reason, route=self.route)
+
+    def _route_heading(self, pose):
+        """The heading (rad) the route leaves the chair's position in, or None without a route."""
+        if self.cost_to_go is not None:
+            return float(self.cost_to_go.heading_at(np.array([pose[0]], np.float32),
+                                                    np.array([pose[1]], np.float32))[0])
+        if self.route is None or len(self.route) < 2:
+            return None
+        point, _ = lookahead_point(self.route, pose[:2], 1.0)
+        return math.atan2(point[1] - pose[1], point[0] - pose[0])
+
+    # What a stall is put down to, by what tracking saw in its last cycles (the most telling first).
+    CAUSES = ("no route past lethal cells", "every rollout collides", "an obstacle in the footprint's clearance",
+              "no rollout gains ground worth its risk")
+
+    def _stall_cause(self) -> str:
+        seen = set(self._causes[-20:])
+        return next((c for c in self.CAUSES if c in seen), self.CAUSES[-1])
+
+    def _note(self, decision: Decision, in_clearance: bool, pose) -> Decision:
+        """Keep what this cycle saw (for a stall's reason) and how near the goal the chair has got."""
+        if decision.state is State.BLOCKED:
+            cause = self.CAUSES[0] if decision.route is None else self.CAUSES[1]
+        else:
+            cause = self.CAUSES[2] if in_clearance else self.CAUSES[3]
+        self._causes = (self._causes + [cause])[-20:]
+        if self.cost_to_go is not None:
+            remaining = float(self.cost_to_go.lookup(np.array([pose[0]], np.float32), np.array([pose[1]], np.float32))[0])
+            self._best_remaining = min(self._best_remaining, remaining)
+            if self._stalls and remaining < self._remaining_at_stall - 1.0:
+                self._stalls = 0  # a metre nearer the goal than before the last stall: it helped
+        return decision
+
+    def _track(self, pose, velocity, now: float) -> Decision:
+        """One cycle of route tracking: replan when due or blocked, then MPPI."""
+        gx, gy, _ = self.goal
         due = now - self._planned_at >= self.settings.replan_period
         if self.route is None or due or self._blocked_by_window():
             self._replan(pose[:2], now)
@@ -228,7 +328,8 @@ class NavigationController:
             # Every way to the goal is blocked by known lethal cells (a person in a doorway, a gap narrower
             # than the chair): wait, and look again at the next replan.
             self.optimizer.reset()
-            return Decision((0.0, 0.0), State.BLOCKED, "no route to the goal past lethal cells: stopped, replanning")
+            return self._note(Decision((0.0, 0.0), State.BLOCKED, "no route to the goal past lethal cells: stopped, "
+                                       "replanning"), False, pose)
         cost_to_go = None
         if self.settings.terminal_cost_to_go:
             # The terminal terms follow the route's cost-to-go to the goal itself.
@@ -240,11 +341,13 @@ class NavigationController:
             point, nearest = lookahead_point(self.route, pose[:2], lookahead)
             remaining = float(np.hypot(*np.diff(self.route[nearest:], axis=0).T).sum())
             target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
-        result = self.optimizer.optimize(pose, velocity, self.costmap, target, self.route_field, cost_to_go)
+        result = self.optimizer.optimize(pose, velocity, self.costmap, target, self.route_field, cost_to_go,
+                                         (gx, gy, self.settings.goal_tolerance))
         if result.blocked:
-            return Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: stopping",
-                            route=self.route, target=target)
-        return Decision(result.command, State.ACTIVE, "tracking the route", result.plan, self.route, target)
+            return self._note(Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: "
+                                       "stopping", route=self.route, target=target), result.in_clearance, pose)
+        return self._note(Decision(result.command, State.ACTIVE, "tracking the route", result.plan, self.route,
+                                   target), result.in_clearance, pose)
 
 
 def _union_geometry(geometries, resolution: float) -> GridGeometry:

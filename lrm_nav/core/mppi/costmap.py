@@ -9,6 +9,7 @@ how deep, in m); ``OFF_MAP`` is off the known map. The collision check of a batc
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -96,6 +97,16 @@ class FootprintCostMap:
         out = np.empty(x.shape, dtype=np.int32)
         _outline_count(x, y, cos, sin, values, self._fine_outline, self.lethal_fine, *self._frame(), out)
         return out
+
+    def pose_state(self, x: float, y: float, yaw: float) -> tuple[float, float, int]:
+        """(lookup, start_depth, start_hits) of the chair's pose now: its footprint lookup; how deep it
+        reaches into a clearance (m; -1 when clear); and how many points of its real outline are in lethal
+        cells (counted only when inside a clearance). What ``collisions`` compares a rollout against."""
+        pose = [np.full((1, 1), v, np.float32) for v in (x, y, yaw, math.cos(yaw), math.sin(yaw))]
+        here = float(self.footprint_values(*pose)[0, 0])
+        if here >= OFF_MAP or here < IN_CLEARANCE:
+            return here, -1.0, 0
+        return here, here - float(IN_CLEARANCE), int(self.outline_hits(*pose)[0, 0])
 
     def collisions(self, r, start_depth: float = -1.0, start_hits: int = 0, values=None) -> np.ndarray:
         """(k,) whether each rollout ``r`` (a models.Rollout, (h, k)) collides: a circle within reach of a

@@ -6,6 +6,11 @@ The paper's rollout cost is J_k = sum_t mu(x_t, y_t) + w_terminal * |p_H - p_goa
 wrap(bearing - theta_H)^2: the ``risk`` (read over the chair's footprint), ``terminal`` and ``heading``
 critics; ``route`` is ours. A critic's term is (weight * term) ** power. Which rollouts collide is decided
 before the critics (``CriticData.collision``); critics only add costs.
+
+Beyond the paper, a rollout ends where it reaches the goal (within the goal tolerance): the mission is
+done there, so no risk is summed after that step and its terminal terms are nil. Without this, a goal
+beside a risky patch is a trap: a rollout that arrives and stands there for the rest of the horizon pays
+the patch at every step, one that stops short pays nothing, and MPPI settles short of the goal for good.
 """
 
 from __future__ import annotations
@@ -37,7 +42,23 @@ class CriticData:
     route: object | None = None  # route.RouteField: distance to the global route
     # The route planner's cost-to-go (then ``target`` is the goal): the terminal terms read it.
     cost_to_go: object | None = None
+    # (h, k): whether each rollout has reached the goal at or before each step (None: no goal given).
+    arrived: np.ndarray | None = None
     _near_goal: tuple | None = None
+
+    def running(self) -> np.ndarray | float:
+        """(h, k) 1 where a step counts (up to and including the one that reaches the goal), else 0."""
+        if self.arrived is None:
+            return np.float32(1.0)
+        before = np.zeros_like(self.arrived)
+        before[1:] = self.arrived[:-1]
+        return (~before).astype(np.float32)
+
+    def ended(self) -> np.ndarray | float:
+        """(k,) 0 for rollouts that reached the goal, else 1: their terminal terms are nil."""
+        if self.arrived is None:
+            return np.float32(1.0)
+        return (~self.arrived[-1]).astype(np.float32)
 
     @property
     def x(self) -> np.ndarray:
@@ -131,7 +152,7 @@ class RiskCritic(Critic):
     INTRUSION = np.float32(200.0)
 
     def term(self, data: CriticData) -> np.ndarray:
-        return np.minimum(data.footprint, np.float32(1.0)).sum(axis=0)
+        return (np.minimum(data.footprint, np.float32(1.0)) * data.running()).sum(axis=0)
 
     def score(self, data: CriticData) -> np.ndarray:
         cost = super().score(data)
@@ -150,9 +171,9 @@ class TerminalDistanceCritic(Critic):
     def term(self, data: CriticData) -> np.ndarray:
         direct = np.hypot(data.x[-1] - np.float32(data.target[0]), data.y[-1] - np.float32(data.target[1]))
         if data.cost_to_go is None:
-            return direct
+            return direct * data.ended()
         value, near = data.near_goal()
-        return near * direct + (np.float32(1.0) - near) * value
+        return (near * direct + (np.float32(1.0) - near) * value) * data.ended()
 
 
 class HeadingCritic(Critic):
@@ -166,10 +187,10 @@ class HeadingCritic(Critic):
         error = wrap_angle(np.arctan2(dy, dx) - data.yaw[-1])
         to_target = np.where(np.hypot(dx, dy) > self.settings.near, error * error, np.float32(0.0))
         if data.cost_to_go is None:
-            return to_target
+            return to_target * data.ended()
         _, near = data.near_goal()
         along = wrap_angle(data.cost_to_go.heading_at(data.x[-1], data.y[-1]) - data.yaw[-1])
-        return near * to_target + (np.float32(1.0) - near) * along * along
+        return (near * to_target + (np.float32(1.0) - near) * along * along) * data.ended()
 
 
 class RouteCritic(Critic):

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lrm_nav.core.mppi.costmap import IN_CLEARANCE, OFF_MAP, FootprintCostMap
+from lrm_nav.core.mppi.costmap import OFF_MAP, FootprintCostMap
 from lrm_nav.core.mppi.critics import CriticData, CriticsSettings
-from lrm_nav.core.mppi.models import Rollout, perturbed, rate_limit, rollout
+from lrm_nav.core.mppi.models import perturbed, rate_limit, rollout
 from lrm_nav.core.q500m import Envelope
 from lrm_nav.core.settings import check, setting
 
@@ -69,6 +69,7 @@ class MPPIResult:
     plan: np.ndarray  # (h, 3) poses of the sequence that will be followed
     cost: float  # the lowest rollout cost (inf when blocked)
     free_fraction: float
+    in_clearance: bool = False  # the chair's pose now reaches into a lethal cell's clearance
     extras: dict = field(default_factory=dict)
 
 
@@ -119,43 +120,45 @@ class MPPIOptimizer:
         return v, w
 
     def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0,
-              start_hits=0, route=None, cost_to_go=None):
+              start_hits=0, route=None, cost_to_go=None, goal=None):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``: roll out,
-        look the footprints up, decide which rollouts collide, then let every critic add its term."""
+        look the footprints up, decide which rollouts collide, then let every critic add its term.
+        ``goal`` (x, y, tolerance): a rollout's running costs end at the step it comes within tolerance."""
         r = rollout(state, v, w, self.settings.dt)
         footprint = costmap.footprint_values(r.x, r.y, r.yaw, r.cos, r.sin)
         # Already inside a clearance (the map changed under the chair), the outline is tested exactly: no
         # rollout may put more of the chair in lethal cells than is there now.
         collision = costmap.collisions(r, start_depth, start_hits, footprint)
-        data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go)
+        arrived = None
+        if goal is not None:
+            gx, gy, tolerance = (np.float32(g) for g in goal)
+            within = (r.x - gx) ** 2 + (r.y - gy) ** 2 <= tolerance * tolerance
+            arrived = np.logical_or.accumulate(within, axis=0)
+        data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go, arrived)
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
         return costs, collision, data
 
     def optimize(self, state, current, costmap: FootprintCostMap, target, route=None,
-                 cost_to_go=None) -> MPPIResult:
+                 cost_to_go=None, goal=None) -> MPPIResult:
         """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y).
         ``route`` (a RouteField) and ``cost_to_go`` (a CostToGo) are what the route planner gave, for the
-        critics that read them."""
+        critics that read them; ``goal`` (x, y, tolerance), where a rollout's running costs end."""
         s = self.settings
         v, w = self._sample(current)
-        pose = Rollout(*(np.full((1, 1), c, np.float32) for c in (*state, np.cos(state[2]), np.sin(state[2]))))
-        here = float(costmap.footprint_values(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
+        here, start_depth, start_hits = costmap.pose_state(*state)
         if here >= OFF_MAP:
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
-        start_depth = here - float(IN_CLEARANCE) if here >= IN_CLEARANCE else -1.0
-        start_hits = 0
-        if start_depth >= 0.0:
-            start_hits = int(costmap.outline_hits(pose.x, pose.y, pose.yaw, pose.cos, pose.sin)[0, 0])
         costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits, route,
-                                            cost_to_go)
+                                            cost_to_go, goal)
         # A rollout whose cost is not a number (inputs beyond what float32 holds) is no better than a collision.
         free = ~collision & np.isfinite(costs)
         if not free.any():
             self.reset()
-            return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
+            return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0,
+                              in_clearance=start_depth >= 0.0)
         shifted = np.where(free, costs, np.inf)
         best = int(np.argmin(shifted))
         weights = np.exp(-(shifted - shifted[best]) / np.float32(s.temperature)).astype(np.float32)
@@ -173,4 +176,4 @@ class MPPIOptimizer:
         # Warm start: the rest of the sequence, its last step repeated.
         self.nominal[:-1, 0], self.nominal[:-1, 1] = nv[1:], nw[1:]
         self.nominal[-1] = (nv[-1], nw[-1])
-        return MPPIResult(command, False, plan, cost, float(free.mean()))
+        return MPPIResult(command, False, plan, cost, float(free.mean()), in_clearance=start_depth >= 0.0)

@@ -1,0 +1,162 @@
+"""No progress is a state of its own: the controller says it is stalled and why, waits, backs up along its
+own path, turns to the route, replans, and gives the goal up with a reason when nothing helps; a goal
+beside a risky patch is reached rather than approached for ever."""
+
+import math
+
+import numpy as np
+from navigation_world import WORLD, drive, fill, outline_hits_lethal, paper_settings, world_grid
+
+from lrm_nav.core.grid import GridGeometry
+from lrm_nav.core.mppi.controller import NavigationController, State
+from lrm_nav.core.mppi.recovery import DrivenPath, ProgressChecker, RecoverySettings
+
+
+def corridor():
+    """A corridor along x, 1.8 m between its walls (y = +-0.9)."""
+    mu = fill(world_grid(), -9, 21, 0.9, 1.5, 1.0)
+    return fill(mu, -9, 21, -1.5, -0.9, 1.0)
+
+
+def person_at(mu, x, y):
+    """A standing person: a lethal 0.6 m square, as the dynamic layer marks one."""
+    return fill(mu.copy(), x - 0.3, x + 0.3, y - 0.3, y + 0.3, 1.0)
+
+
+def run(scene, goal, start=(0.0, 0.0, 0.0), seconds=90.0, settings=None):
+    """The closed loop of navigation_world.drive, with the world ``scene(t)`` changing over time."""
+    settings = settings or paper_settings()
+    ctrl = NavigationController(settings)
+    ctrl.set_goal(*goal)
+    pose, velocity, dt = np.array(start, float), (0.0, 0.0), settings.mppi.dt
+    poses, decisions = [pose.copy()], []
+    for i in range(int(seconds / dt)):
+        mu = scene(i * dt, pose) if scene.__code__.co_argcount == 2 else scene(i * dt)
+        window = GridGeometry.rolling_window(pose[0], pose[1], 10.0, 0.3)
+        col0 = int(round((window.origin_x - WORLD.origin_x) / 0.3))
+        row0 = int(round((window.origin_y - WORLD.origin_y) / 0.3))
+        ctrl.set_fused(mu[row0: row0 + window.height, col0: col0 + window.width], window)
+        decision = ctrl.step(tuple(pose), velocity, now=i * dt)
+        decisions.append(decision)
+        if decision.state in (State.REACHED, State.ABORTED):
+            break
+        v, w = decision.command
+        pose += (v * math.cos(pose[2]) * dt, v * math.sin(pose[2]) * dt, w * dt)
+        velocity = (v, w)
+        poses.append(pose.copy())
+    return np.array(poses), decisions, ctrl
+
+
+def test_progress_checker_counts_movement_not_time():
+    checker = ProgressChecker(RecoverySettings(stall_timeout=5.0, progress_distance=0.3))
+    assert not checker.stalled((0.0, 0.0), 0.0)
+    assert not checker.stalled((0.2, 0.0), 4.9)
+    assert checker.stalled((0.25, 0.0), 5.0)  # 0.25 m in 5 s: no progress
+    assert not checker.stalled((0.31, 0.0), 5.1)  # moved: the clock starts again here
+    assert not checker.stalled((0.31, 0.0), 10.0) and checker.stalled((0.31, 0.0), 10.1)
+
+
+def test_driven_path_gives_the_point_a_distance_back():
+    path = DrivenPath()
+    for x in np.arange(0.0, 2.01, 0.01):
+        path.add(x, 0.0)
+    gaps = np.diff([p[0] for p in path.points])
+    assert (gaps >= 0.05 - 1e-9).all() and (gaps < 0.061).all()  # a point every 5 cm or so
+    back = path.back_along(2.0, 0.0, 0.6)
+    assert abs(back[0] - 1.4) < 0.061 and back[1] == 0.0
+    assert path.back_along(2.0, 0.0, 50.0) == (0.0, 0.0)  # shorter than asked: its oldest point
+
+
+def test_a_person_who_never_moves_is_a_stall_with_its_reason_then_an_abort():
+    # The chair drives down the corridor; 3.5 s in, a person stands in it and never moves.
+    clear, standing = corridor(), person_at(corridor(), 3.0, 0.0)
+    poses, decisions, ctrl = run(lambda t: clear if t < 3.5 else standing, (6.0, 0.0), start=(-3.5, 0.0, 0.0))
+    assert decisions[-1].state is State.ABORTED
+    assert "stalled (no route past lethal cells)" in decisions[-1].reason
+    assert "3 recoveries did not get the chair nearer the goal" in decisions[-1].reason
+    stalled = [d for d in decisions if d.state is State.STALLED]
+    steps = {d.reason.split(": ", 2)[-1].split(" (")[0] for d in stalled}
+    assert {"waiting", "backing up"} <= steps, steps
+    assert any("no route to turn to" in d.reason for d in stalled)  # with no route, no turn
+    assert ctrl.recoveries == 3
+    # While stalled the status never says it is tracking the route, and it is never silent about it.
+    assert all(d.reason.startswith("stalled (") for d in stalled)
+    # It backed up (reversing, slowly) along its own path, and never touched the person or a wall.
+    backing = [d.command for d in stalled if d.command[0] < 0.0]
+    assert backing and all(-0.16 < v < 0.0 for v, _ in backing)
+    first = next(i for i, d in enumerate(decisions) if d.state is State.STALLED)
+    assert poses[first:, 0].min() < poses[first, 0] - 0.4
+    assert not any(outline_hits_lethal(standing, p) for p in poses)
+
+
+def test_the_turn_faces_the_route_when_its_sweep_is_clear_and_not_otherwise():
+    from lrm_nav.core.mppi.costmap import FootprintCostMap
+    from lrm_nav.core.mppi.recovery import Recovery, Step
+
+    settings = RecoverySettings(recovery_wait=0.0)
+    footprint = paper_settings().footprint_model()
+    window = GridGeometry.rolling_window(0.0, 0.0, 10.0, 0.3)
+    open_map = FootprintCostMap(np.zeros(window.shape, np.float32), window, footprint)
+    recovery = Recovery(settings, "test", 1, 0.0)
+    # No driven path: no back-up; then a turn towards a route that leaves at +1.5 rad.
+    v, w = recovery.command((0.0, 0.0, 0.0), 0.0, open_map, DrivenPath(), 1.5, 0.1, -1.0, 0)
+    assert recovery.step is Step.SPIN and (v, w) == (0.0, settings.spin_yaw_rate)
+    assert recovery.skipped == ["no driven path to back along"]
+    # A post beside the chair's front corner: turning left would sweep into it.
+    mu = np.zeros(window.shape, np.float32)
+    mu[17:19, 18] = 1.0  # x in [0.3, 0.6], y in [0, 0.6]
+    posts = FootprintCostMap(mu, window, footprint)
+    recovery = Recovery(settings, "test", 1, 0.0)
+    recovery.command((0.0, 0.0, 0.0), 0.0, posts, DrivenPath(), 1.5, 0.1, -1.0, 0)
+    assert "the turn's sweep is not clear" in recovery.skipped and recovery.step is not Step.SPIN
+
+
+def test_a_person_who_steps_aside_during_the_wait_lets_the_chair_go_on():
+    blocked, open_corridor = person_at(corridor(), 3.0, 0.0), corridor()
+    # They stand for 12 s: longer than the stall timeout (8 s), shorter than it and the wait.
+    poses, decisions, ctrl = run(lambda t: blocked if t < 12.0 else open_corridor, (6.0, 0.0))
+    assert decisions[-1].state is State.REACHED, decisions[-1].reason
+    assert ctrl.recoveries == 1 and any(d.state is State.STALLED for d in decisions)
+
+
+def test_a_stall_is_not_counted_while_an_input_is_missing():
+    ctrl = NavigationController(paper_settings())
+    window = GridGeometry.rolling_window(0.0, 0.0, 10.0, 0.3)
+    ctrl.set_fused(np.zeros(window.shape, np.float32), window)
+    ctrl.set_goal(4.0, 0.0)
+    for i in range(200):  # 20 s with the map stale: held, not stalled
+        assert ctrl.watchdog(i * 0.1, i * 0.1, map_at=-10.0).state is State.PAUSED
+    assert ctrl.step((0.0, 0.0, 0.0), (0.0, 0.0), 20.0).state is State.ACTIVE
+    assert ctrl.recovery is None and ctrl.recoveries == 0
+
+
+def test_no_back_up_into_what_is_now_behind_the_chair():
+    # The chair comes down the corridor and a person stands in it ahead; once it has stopped, a second
+    # person stands right behind it: the way back is not clear, so it does not back up.
+    ahead = person_at(corridor(), 3.0, 0.0)
+    late = {}
+
+    def scene(t, pose):
+        if t < 2.0:
+            return corridor()
+        if t < 5.0:
+            return ahead
+        if "both" not in late:
+            late["both"] = person_at(ahead, pose[0] - 0.95, 0.0)
+        return late["both"]
+
+    poses, decisions, _ = run(scene, (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=30)
+    stalled = [d for d in decisions if d.state is State.STALLED]
+    assert stalled and any("the way back is not clear" in d.reason for d in stalled)
+    assert not any(d.command[0] < 0.0 for d in stalled)
+    assert not any(outline_hits_lethal(late["both"], p) for p in poses[60:])
+
+
+def test_a_goal_beside_a_risky_patch_is_reached_not_approached_for_ever():
+    # The study's rho 2.0 run 29: the goal on the edge of a risk-0.5 patch; arriving puts the front of the
+    # chair on it. Rollouts that arrived and stood on it paid the patch for the rest of their horizon, so
+    # MPPI settled 0.7 m short and crept, "tracking the route", until the run was stuck.
+    mu = fill(world_grid(), 5.15, 8.0, -1.5, 1.5, 0.5)
+    poses, decisions = drive(mu, (5.0, 0.0), steps=300)
+    assert decisions[-1].state is State.REACHED, (decisions[-1].reason, poses[-1])
+    assert len(decisions) < 150
