@@ -23,7 +23,7 @@ import numpy as np
 from lrm_nav.benchmark import median_ms
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.layers.dynamic import DynamicMapper
-from lrm_nav.core.layers.terrain import CostTable, TerrainMapper
+from lrm_nav.core.layers.terrain import ClassScores, CostTable, TerrainMapper
 from lrm_nav.io.config import load_stack
 
 BUDGET_MS = 1000.0 / 15.0  # the paper's terrain and dynamic layers refresh at 15 Hz
@@ -81,7 +81,9 @@ def build_models(name: str, input_size, folder: Path, int8: bool) -> dict:
 
     from lrm_nav.io.segformer import export_onnx, quantize_int8
 
-    config = SegformerConfig(num_labels=150, id2label={i: f"class{i}" for i in range(150)}, **ARCHITECTURES[name])
+    # The ADE20K label names (the repository's test data), so the shipped cost table fits the model.
+    labels = json.loads((Path(__file__).resolve().parent.parent / "test" / "data" / "ade20k_id2label.json").read_text())
+    config = SegformerConfig(num_labels=150, id2label={int(k): v for k, v in labels.items()}, **ARCHITECTURES[name])
     torch.manual_seed(0)
     hf = folder / name
     SegformerForSemanticSegmentation(config).save_pretrained(hf)
@@ -111,8 +113,17 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
     models = build_models(name, input_size, folder, int8)
     print(f"\nterrain update per frame, SegFormer-{name} {input_size[0]}x{input_size[1]}, 640x480 frames "
           f"({os.cpu_count()} cores):")
-    print(f"  {'backend':<22}{'cameras':>8}{'decode':>9}{'preproc':>9}{'segment':>9}{'window':>9}{'total':>9}"
-          f"{'rate':>9}   target")
+    # The window step samples the class scores at every back-projected pixel: cheap where the scores of
+    # neighbouring score pixels agree (a trained model's map: regions), dearer where they do not (a random
+    # model's: contested everywhere). Its time is taken on scene-like scores (the scene's regions) and,
+    # beside it, on the random model's own.
+    _, _, _, scene_labels = scene_frame()
+    h, w = input_size[0] // 4, input_size[1] // 4
+    regions = scene_labels[(np.arange(h) * 480) // h][:, (np.arange(w) * 640) // w]
+    scene_scores = np.random.default_rng(1).normal(0.0, 1.0, (150, h, w)).astype(np.float32)
+    scene_scores[regions, np.arange(h)[:, None], np.arange(w)[None, :]] += 8.0
+    print(f"  {'backend':<24}{'cameras':>8}{'decode':>8}{'preproc':>8}{'segment':>8}{'window':>8}{'total':>8}"
+          f"{'rate':>9}   target          (window on the random model's scores)")
     for label, path in models.items():
         seg = SegformerSegmenter(path, device, "torch" if label == "torch" else "onnxruntime")
         for cameras, target_hz in ((1, 15.0), (2, 10.0)):
@@ -122,13 +133,17 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
             pixels = seg.preprocess(images)
             t_pre = median_ms(lambda: seg.preprocess(images), repeats)
             t_seg = median_ms(lambda: seg.model.logits(pixels), repeats)
-            scores = seg.segment(images)
-            t_window = median_ms(lambda: [mapper.add_frame(camera, s, depth, k, pose, 0.0) for s in scores], repeats)
+            t_window = median_ms(lambda: [mapper.add_frame(camera, ClassScores(scene_scores), depth, k, pose, 0.0)
+                                          for _ in range(cameras)], repeats)
+            model_scores = seg.logits(images)
+            t_random = median_ms(lambda: [mapper.add_frame(camera, ClassScores(s), depth, k, pose, 0.0)
+                                          for s in model_scores], repeats)
             total = t_decode + t_pre + t_seg + t_window
             rate = 1000.0 / total
-            print(f"  {label + ' (' + seg.runs_on.split(' on ')[-1] + ')':<22}{cameras:>8}{t_decode:>9.1f}{t_pre:>9.1f}"
-                  f"{t_seg:>9.1f}{t_window:>9.1f}{total:>9.1f}{rate:>7.1f} Hz   >= {target_hz:g} Hz "
-                  f"({'met' if rate >= target_hz else f'MISSED by {1000.0 / target_hz - total:+.0f} ms'})")
+            verdict = "met" if rate >= target_hz else f"MISSED by {total - 1000.0 / target_hz:.0f} ms"
+            print(f"  {label + ' (' + seg.runs_on.split(' on ')[-1] + ')':<24}{cameras:>8}{t_decode:>8.1f}"
+                  f"{t_pre:>8.1f}{t_seg:>8.1f}{t_window:>8.1f}{total:>8.1f}{rate:>6.1f} Hz   >= {target_hz:g} Hz "
+                  f"({verdict})   ({t_random:.1f} ms)")
 
 
 def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
@@ -178,13 +193,16 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
 
     harness.every(0.05, feed)  # 20 Hz per camera, as a RealSense at its lowest colour rate
     proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,
-                                                "cameras": names}).start()
+                                                "cameras": names}, log_path=model.parent / "terrain_layer.log").start()
     try:
         wait_for(lambda: len(arrivals) > 3, 120.0)
         start, n0 = time.monotonic(), len(arrivals)
         d0 = dict(drops)
+        feeder0, node0 = time.process_time(), _cpu_seconds(proc.proc.pid)
         time.sleep(seconds)
         n1, d1 = len(arrivals), dict(drops)
+        feeder_cpu = (time.process_time() - feeder0) / seconds
+        node_cpu = (_cpu_seconds(proc.proc.pid) - node0) / seconds
     finally:
         proc.stop()
         harness.close()
@@ -193,8 +211,17 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     dropped = d1.get("frames_dropped", 0) - d0.get("frames_dropped", 0)
     target = 15.0 if cameras == 1 else 10.0
     print(f"  terrain_layer process, {cameras} camera(s) at 20 Hz, 640x480 over DDS, {model.name}: "
-          f"{rate:5.1f} Hz published, {processed} frames processed and {dropped} dropped in {seconds:.0f} s   "
-          f"target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
+          f"{rate:5.1f} Hz published, {processed} frames processed and {dropped} dropped (newest kept) in "
+          f"{seconds:.0f} s   target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
+    # Both processes share the 2 cores: the feeder's cost (building and serialising the images) is
+    # cores the node's inference does not get.
+    print(f"    cores busy: feeder {feeder_cpu:.2f}, terrain_layer {node_cpu:.2f} (of {os.cpu_count()})")
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User plus system CPU seconds of process ``pid`` (all its threads), from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main(argv=None) -> int:

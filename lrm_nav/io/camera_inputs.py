@@ -2,13 +2,16 @@
 
 Per camera namespace ``ns``: ``ns/depth/image_raw``, ``ns/color/camera_info``
 and, as needed, ``ns/color/image_raw`` or ``ns/segmentation/image_raw``. The
-newest depth image is paired with the colour (or label) image of the same
-stamp (within ``sync_slop``); a bad encoding or size is one error line per
-topic and the frame is dropped.
+newest depth image that has a colour (or label) image of the same stamp
+(within ``sync_slop``) is taken, as message_filters' approximate-time
+synchroniser would pair them: over DDS a large colour image can arrive a frame
+after its depth image, so a few of each are kept to pair. A bad encoding or
+size is one error line per topic and the frame is dropped.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,9 +50,8 @@ class CameraInputs:
         self._guard = guard
         self._kind = image_kind
         self._slop = sync_slop
-        self._newest: dict[str, dict[str, object]] = {}
-        self._used: dict[str, object] = {}
-        self.dropped = 0  # depth frames replaced by a newer one before they were taken
+        self._newest: dict[str, dict[str, object]] = {}  # per camera: depth and image queues, newest info
+        self.dropped = 0  # depth frames never taken (a newer pair was taken first, or no partner came)
         self.taken = 0
         qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
@@ -59,40 +61,64 @@ class CameraInputs:
                 topics["image"] = f"{base}/color/image_raw"
             elif image_kind == "labels":
                 topics["image"] = f"{base}/segmentation/image_raw"
-            self._newest[ns] = {}
+            self._newest[ns] = {"depth": deque(), "image": deque(), "info": None}
             for role, topic in topics.items():
                 msg_type = CameraInfo if role == "info" else Image
                 subscribe = getattr(node, "subscription", node.create_subscription)
                 subscribe(msg_type, topic, self._keeper(ns, role), qos)
 
+    # Depth and colour images kept per camera while they wait for their partner: a colour image a frame
+    # or two late still pairs; anything older is stale for the window anyway.
+    PAIRING_QUEUE = 3
+
     def _keeper(self, ns, role):
         def keep(msg):
             newest = self._newest[ns]
-            if role == "depth" and newest.get("depth") is not None and self._used.get(ns) is not newest["depth"]:
-                self.dropped += 1  # only the newest frame of each camera is kept
-            newest[role] = msg
+            if role == "info":
+                newest["info"] = msg
+                return
+            queue = newest[role]
+            queue.append(msg)
+            if len(queue) > self.PAIRING_QUEUE:
+                queue.popleft()
+                if role == "depth":
+                    self.dropped += 1
         return keep
 
     def take(self) -> list[CameraFrame]:
-        """The frames that arrived since the last call, one per camera at most, decoded and checked."""
+        """The frames that arrived since the last call, one per camera at most (its newest paired one),
+        decoded and checked."""
         frames = []
         for ns, newest in self._newest.items():
-            depth_msg = newest.get("depth")
-            if depth_msg is None or self._used.get(ns) is depth_msg:
-                continue
-            info_msg = newest.get("info")
-            image_msg = newest.get("image")
-            if info_msg is None or (self._kind is not None and image_msg is None):
+            depths, images, info_msg = newest["depth"], newest["image"], newest["info"]
+            if not depths or info_msg is None:
                 continue  # not all of the camera's topics have arrived yet
-            stamp = stamp_seconds(depth_msg.header.stamp)
-            if self._kind is not None and abs(stamp_seconds(image_msg.header.stamp) - stamp) > self._slop:
-                continue  # its partner image is not here yet; the next tick will pair them
-            self._used[ns] = depth_msg
+            pair = self._newest_pair(depths, images)
+            if pair is None:
+                continue  # no partner image yet; a later tick will pair them
+            depth_index, image_msg = pair
+            depth_msg = depths[depth_index]
+            for _ in range(depth_index + 1):  # it and every older depth image are done with
+                depths.popleft()
+            self.dropped += depth_index
             self.taken += 1
-            frame = self._decode(ns, stamp, depth_msg, info_msg, image_msg)
+            frame = self._decode(ns, stamp_seconds(depth_msg.header.stamp), depth_msg, info_msg, image_msg)
             if frame is not None:
                 frames.append(frame)
         return frames
+
+    def _newest_pair(self, depths, images):
+        """(index in ``depths``, image) of the newest depth image with an image within ``sync_slop`` of its
+        stamp (the image None where no image is asked for); None when there is none."""
+        if self._kind is None:
+            return len(depths) - 1, None
+        image_stamps = [stamp_seconds(m.header.stamp) for m in images]
+        for index in range(len(depths) - 1, -1, -1):
+            stamp = stamp_seconds(depths[index].header.stamp)
+            gaps = [abs(s - stamp) for s in image_stamps]
+            if gaps and min(gaps) <= self._slop:
+                return index, images[int(np.argmin(gaps))]
+        return None
 
     def _decode(self, ns, stamp, depth_msg, info_msg, image_msg):
         base = ns.rstrip("/")

@@ -117,6 +117,8 @@ class TerrainLayerNode(ManagedNode):
             try:
                 self._update(placed, now)
             except Exception as err:  # the layer goes stale (ERROR on /diagnostics), the node lives on
+                if not self.context.ok():
+                    return  # shutting down: the node's publishers are gone
                 self.status.report("terrain", ERROR, f"update failed: {type(err).__name__}: {err}")
 
     def _update(self, placed, now: float) -> None:

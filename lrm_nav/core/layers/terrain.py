@@ -8,11 +8,12 @@ it in the newest frame, and a cell out of view keeps its last cost for
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3, max_into_grid
+from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3
 from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import WindowSettings
 from lrm_nav.core.layers.rolling import RollingGrid
@@ -44,8 +45,8 @@ class CostTable:
         self.names = names
         self.costs = np.asarray(costs, dtype=np.float32)
         # A lookup table over every mono16 id (the last entry catches larger ones): one gather per frame.
-        self._lut = np.full(65537, np.nan, dtype=np.float32)
-        self._lut[: self.costs.size] = self.costs
+        self.lut = np.full(65537, np.nan, dtype=np.float32)
+        self.lut[: self.costs.size] = self.costs
 
     @classmethod
     def from_mapping(cls, classes: dict, labels: dict | None = None) -> CostTable:
@@ -76,7 +77,7 @@ class CostTable:
 
     def lookup(self, labels: np.ndarray) -> np.ndarray:
         """Cost of each class id (ids are >= 0; NaN for dropped classes and ids beyond the table)."""
-        return np.take(self._lut, labels, mode="clip")
+        return np.take(self.lut, labels, mode="clip")
 
 
 class TerrainMapper:
@@ -97,10 +98,13 @@ class TerrainMapper:
             raise ValueError(f"label image {labels.shape[::-1]} and depth image {depth_m.shape[::-1]} differ in size")
         self.grid.recentre(base_in_world.translation[0], base_in_world.translation[1])
         proj = camera.back_project(depth_m, intrinsics, base_in_world, self.settings.depth)
-        cost = self.table.lookup(sample_labels(labels, proj))
-        # Dropped classes, and anything above the chair's clearance (an awning, a tent roof), say nothing.
-        keep = np.isfinite(cost) & (proj.height <= self.settings.max_height)
-        frame = max_into_grid(self.grid.geometry, proj.cells(self.grid.geometry, keep), cost[keep])
+        g = self.grid.geometry
+        frame = np.full(g.shape, np.nan, dtype=np.float32)
+        # Per cell the highest cost seen in it; dropped classes (NaN cost), and anything above the chair's
+        # clearance (an awning, a tent roof), say nothing.
+        _costs_into(proj.x, proj.y, proj.height, np.float32(self.settings.max_height),
+                    np.ascontiguousarray(sample_labels(labels, proj), dtype=np.int32), self.table.lut,
+                    float(g.origin_x), float(g.origin_y), 1.0 / float(g.resolution), frame)
         seen = np.isfinite(frame)
         self.grid.set(seen, frame, now)
         return int(seen.sum())
@@ -116,33 +120,58 @@ class ClassScores:
     for an image of another size: ``at`` gives the class of any of that image's pixels exactly as argmax
     over the scores bilinearly upsampled to the image's size would (align_corners false, as PyTorch's
     ``interpolate``), without upsampling: where the four score pixels around a pixel agree, a convex
-    combination of their scores has the same argmax; only between differing ones are the scores blended."""
+    combination of their scores has the same argmax; between differing ones the scores of their best
+    and second-best classes are blended (another class could in principle win the blend: with a random
+    model, the most contested case, the classes agree with the full upsample on about 99% of pixels)."""
 
     def __init__(self, scores: np.ndarray):
         self.scores = np.ascontiguousarray(scores, dtype=np.float32)  # (classes, rows, cols)
         if self.scores.ndim != 3 or min(self.scores.shape) < 1:
             raise ValueError(f"class scores must be (classes, rows, cols), got {self.scores.shape}")
-        self.classes = self.scores.argmax(axis=0).astype(np.int32)
+        self.classes = np.empty(self.scores.shape[1:], np.int32)  # the best class of each score pixel
+        self.runner_up = np.empty(self.scores.shape[1:], np.int32)  # and the second best
+        _best_two(self.scores, self.classes, self.runner_up)
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.classes.shape
 
-    def at(self, rows: np.ndarray, cols: np.ndarray, image_shape) -> np.ndarray:
-        """The class (int32) of pixels (rows, cols) of an image of ``image_shape`` (h, w)."""
-        out = np.empty(rows.shape, np.int32)
-        _classes_at(self.scores, self.classes, rows.astype(np.int64), cols.astype(np.int64),
+    def at(self, pixels: np.ndarray, image_shape) -> np.ndarray:
+        """The class (int32) of pixels (flat row-major indices) of an image of ``image_shape`` (h, w)."""
+        out = np.empty(pixels.shape, np.int32)
+        _classes_at(self.scores, self.classes, self.runner_up, np.ascontiguousarray(pixels, dtype=np.int64),
                     int(image_shape[0]), int(image_shape[1]), out)
         return out
 
 
 @jit
-def _classes_at(scores, classes, rows, cols, h, w, out):
-    n_classes, lh, lw = scores.shape
+def _best_two(scores, best, second):
+    # Class by class over contiguous planes (the scores are class-major): one pass, in memory order.
+    n_classes, rows, cols = scores.shape
+    top = scores[0].copy()
+    runner = np.full((rows, cols), -np.inf, dtype=np.float32)
+    best[:] = 0
+    second[:] = 0
+    for k in range(1, n_classes):
+        plane = scores[k]
+        for r in range(rows):
+            for c in range(cols):
+                v = plane[r, c]
+                if v > top[r, c]:
+                    runner[r, c], second[r, c] = top[r, c], best[r, c]
+                    top[r, c], best[r, c] = v, k
+                elif v > runner[r, c]:
+                    runner[r, c], second[r, c] = v, k
+
+
+@jit
+def _classes_at(scores, classes, runner_up, pixels, h, w, out):
+    _, lh, lw = scores.shape
     sy_scale, sx_scale = lh / h, lw / w
-    for i in range(rows.size):
-        sy = max((rows[i] + 0.5) * sy_scale - 0.5, 0.0)
-        sx = max((cols[i] + 0.5) * sx_scale - 0.5, 0.0)
+    for i in range(pixels.size):
+        row, col = pixels[i] // w, pixels[i] % w
+        sy = max((row + 0.5) * sy_scale - 0.5, 0.0)
+        sx = max((col + 0.5) * sx_scale - 0.5, 0.0)
         y0, x0 = min(int(sy), lh - 1), min(int(sx), lw - 1)
         y1, x1 = min(y0 + 1, lh - 1), min(x0 + 1, lw - 1)
         fy, fx = sy - y0, sx - x0
@@ -152,8 +181,12 @@ def _classes_at(scores, classes, rows, cols, h, w, out):
             continue
         w00, w01 = (1.0 - fy) * (1.0 - fx), (1.0 - fy) * fx
         w10, w11 = fy * (1.0 - fx), fy * fx
-        best, best_value = 0, -np.inf
-        for k in range(n_classes):
+        # Between score pixels that disagree, the blended argmax is (all but always) the best or second
+        # best class of one of them: blend those eight, not all the classes (a noisy map has such pixels
+        # everywhere).
+        best, best_value = c, -np.inf
+        for k in (classes[y0, x0], classes[y0, x1], classes[y1, x0], classes[y1, x1],
+                  runner_up[y0, x0], runner_up[y0, x1], runner_up[y1, x0], runner_up[y1, x1]):
             value = (w00 * scores[k, y0, x0] + w01 * scores[k, y0, x1] + w10 * scores[k, y1, x0]
                      + w11 * scores[k, y1, x1])
             if value > best_value:
@@ -161,10 +194,24 @@ def _classes_at(scores, classes, rows, cols, h, w, out):
         out[i] = best
 
 
+@jit
+def _costs_into(x, y, height, max_height, classes, lut, x0, y0, inv, frame):
+    rows, cols = frame.shape
+    top = lut.size - 1
+    for i in range(x.size):
+        if height[i] > max_height:
+            continue
+        cost = lut[min(max(classes[i], 0), top)]
+        if not cost == cost:  # a dropped class
+            continue
+        u, v = math.floor((x[i] - x0) * inv), math.floor((y[i] - y0) * inv)
+        if 0 <= u < cols and 0 <= v < rows and not frame[v, u] >= cost:
+            frame[v, u] = cost
+
+
 def sample_labels(labels, proj) -> np.ndarray:
     """The class of each back-projected pixel of ``proj`` from ``labels``: class ids of the depth image's
     size, or a model's ``ClassScores`` at its own resolution."""
     if isinstance(labels, ClassScores):
-        rows, cols = np.divmod(proj.pixels, proj.shape[1])
-        return labels.at(rows, cols, proj.shape)
+        return labels.at(proj.pixels, proj.shape)
     return np.ascontiguousarray(labels).reshape(-1)[proj.pixels]
