@@ -96,11 +96,13 @@ def main(argv=None) -> int:
     shutil.rmtree(recording, ignore_errors=True)
     rows = recorders[0].rows if recorders else []
     images = recorders[0].write(out) if recorders else []
-    header = "| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions | stalls |"
-    lines = [header, "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    header = ("| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions "
+              "| of them: structure, chair into person, person into chair | stalls |")
+    lines = [header, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
                      f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} | "
+                     f"{r['structure_contacts']}, {r['chair_into_person']}, {r['person_into_chair']} | "
                      f"{r['stalls']} |")
     steps = [f"- {r['mission']}: {step}" for r in rows for step in r["recoveries"]]
     if steps:

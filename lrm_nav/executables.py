@@ -177,6 +177,9 @@ TOPICS = {
         Topic("<ns>/color/camera_info", "sensor_msgs/msg/CameraInfo", "images", "out", "intrinsics"),
         Topic("/lrm/sim/people", "geometry_msgs/msg/PoseArray", "live", "out", "ground truth: the people"),
         Topic("/lrm/sim/contacts", "std_msgs/msg/Int32", "live", "out", "ground truth: contact events so far"),
+        Topic("/lrm/sim/contacts_by", "std_msgs/msg/Int32MultiArray", "live", "out",
+              "ground truth: contact events so far with a structure, of the chair moving into a person, and of "
+              "a person walking into the chair (stopped or slower)"),
         Topic("/lrm/sim/clearance", "std_msgs/msg/Float32", "live", "out",
               "ground truth: least distance from the chair's outline to a wall or person (m)"),
         *_diagnostics()],

@@ -48,7 +48,7 @@ class MissionRecorder:
 
     def __init__(self, node, site: GridGeometry, walls, bag_path=None, cameras=()):
         from nav_msgs.msg import OccupancyGrid, Odometry
-        from std_msgs.msg import Float32, Int32
+        from std_msgs.msg import Float32, Int32, Int32MultiArray
 
         from lrm_nav.io.bags import TopicRecorder
         from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
@@ -57,6 +57,7 @@ class MissionRecorder:
         self.walls = list(walls)
         self.mosaic = {name: np.full(site.shape, np.nan, dtype=np.float32) for name in LAYERS}
         self.contacts = 0
+        self.contacts_by = (0, 0, 0)  # structure, chair into person, person into chair
         self.clearance = math.inf
         self.pose = None
         self.fused_at_chair = 0.0
@@ -68,6 +69,8 @@ class MissionRecorder:
             node.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", lambda m, n=name: self._on_grid(n, m), qos)
         node.create_subscription(Odometry, "/odom", self._on_odom, 10)
         node.create_subscription(Int32, "/lrm/sim/contacts", lambda m: setattr(self, "contacts", m.data), 10)
+        node.create_subscription(Int32MultiArray, "/lrm/sim/contacts_by",
+                                 lambda m: setattr(self, "contacts_by", tuple(m.data)[:3]), 10)
         node.create_subscription(Float32, "/lrm/sim/clearance", self._on_clearance, 10)
 
     def _on_grid(self, name, msg) -> None:
@@ -94,6 +97,7 @@ class MissionRecorder:
 
     def begin(self, name: str) -> None:
         self._contacts0 = self.contacts
+        self._contacts_by0 = self.contacts_by
         self.clearance = math.inf
         self.fused_at_chair = 0.0
 
@@ -104,6 +108,8 @@ class MissionRecorder:
             "mission": result.name, "reached": result.reached, "time_s": round(result.ended - result.started, 1),
             "path_m": round(length, 2), "min_clearance_m": round(self.clearance, 2) if math.isfinite(self.clearance) else None,
             "peak_fused_risk": round(self.fused_at_chair, 2), "collisions": self.contacts - self._contacts0,
+            **{key: now - then for key, now, then in zip(("structure_contacts", "chair_into_person", "person_into_chair"),
+                                                         self.contacts_by, self._contacts_by0)},
             "stalls": stall_count(result.recoveries), "recoveries": list(result.recoveries), "reason": result.reason})
         self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
 

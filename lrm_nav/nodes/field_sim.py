@@ -14,7 +14,7 @@ import sys
 from geometry_msgs.msg import Pose, PoseArray, Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import Float32, Int32
+from std_msgs.msg import Float32, Int32, Int32MultiArray, MultiArrayDimension
 
 from lrm_nav.core.q500m import CommandGate
 from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
@@ -50,6 +50,7 @@ class FieldSimNode(ManagedNode):
         self.odom_pub = self.publisher(Odometry, "/odom", LIVE_QOS)
         self.people_pub = self.publisher(PoseArray, "/lrm/sim/people", LIVE_QOS)
         self.contacts_pub = self.publisher(Int32, "/lrm/sim/contacts", LIVE_QOS)
+        self.contacts_by_pub = self.publisher(Int32MultiArray, "/lrm/sim/contacts_by", LIVE_QOS)
         self.clearance_pub = self.publisher(Float32, "/lrm/sim/clearance", LIVE_QOS)
         self.camera_pubs = {}
         for ns in self.sim.cameras:
@@ -90,7 +91,11 @@ class FieldSimNode(ManagedNode):
         msg = odometry_msg(self.get_clock().now().to_msg(), self.world_frame, "base_link", position, quaternion,
                            *self.sim.chair.velocity)
         self.odom_pub.publish(msg)
-        self.contacts_pub.publish(Int32(data=self.sim.chair.contacts))
+        chair = self.sim.chair
+        self.contacts_pub.publish(Int32(data=chair.contacts))
+        self.contacts_by_pub.publish(contacts_by_msg(chair.contacts_by["structure"],
+                                                     chair.person_contacts["chair into person"],
+                                                     chair.person_contacts["person into chair"]))
         self.clearance_pub.publish(Float32(data=self.sim.clearance()))
         self._odom = msg
 
@@ -114,6 +119,16 @@ class FieldSimNode(ManagedNode):
             pose.orientation.w = 1.0
             people.poses.append(pose)
         self.people_pub.publish(people)
+
+
+CONTACT_KINDS = ("structure", "chair_into_person", "person_into_chair")
+
+
+def contacts_by_msg(structure: int, chair_into_person: int, person_into_chair: int) -> Int32MultiArray:
+    """Contact events so far by kind, the dimension's label naming them in order."""
+    msg = Int32MultiArray(data=[int(structure), int(chair_into_person), int(person_into_chair)])
+    msg.layout.dim = [MultiArrayDimension(label=",".join(CONTACT_KINDS), size=3, stride=3)]
+    return msg
 
 
 def main(args=None):

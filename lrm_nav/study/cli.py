@@ -154,16 +154,23 @@ def write_tables(out: Path, rows, densities, methods) -> None:
     lines += ["", "## Paired comparison: Noisy-OR minus each method, per run (95% bootstrap CI)", "",
               "| rho | vs | SPL | clearance (m) | collisions | peak risk |", "| --- | --- | --- | --- | --- | --- |"]
     lines += ["| " + " | ".join(line) + " |" for line in paired(rows, densities, methods)]
-    lines += ["", "## Beyond the paper: contact events per run by what was hit (mean over all runs)", "",
-              "| rho | " + " | ".join(f"{LABELS[m]} structures | {LABELS[m]} people" for m in order) + " |",
-              "| --- |" + " --- | --- |" * len(order)]
+    lines += ["", "## Beyond the paper: contacts, recoveries and outcomes", "",
+              "Contact events summed over all runs, by what was hit and, for people, who moved into whom (the",
+              "chair moving into a person, or a person walking into the chair while it was stopped or slower);",
+              "recovery steps (wait, back up, spin, replan) summed; runs by outcome.", "",
+              "| rho | method | runs | structure contacts | chair into person | person into chair "
+              "| recovery steps | reached | timeout | stuck | aborted |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for rho in densities:
-        cells = []
         for method in order:
             runs = [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
-            for key in ("structure_contacts", "person_contacts"):
-                cells.append(f"{np.mean([r[key] for r in runs]):.2f}" if runs else "—")
-        lines.append(f"| {rho:g} | " + " | ".join(cells) + " |")
+            if not runs:
+                continue
+            sums = [sum(int(r.get(key, 0)) for r in runs) for key in
+                    ("structure_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "recoveries")]
+            outcomes = [sum(1 for r in runs if r["outcome"] == o) for o in ("success", "timeout", "stuck", "aborted")]
+            lines.append(f"| {rho:g} | {LABELS.get(method, method)} | {len(runs)} | "
+                         + " | ".join(str(v) for v in sums + outcomes) + " |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 

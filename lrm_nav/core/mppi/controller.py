@@ -283,7 +283,7 @@ class NavigationController:
             self.optimizer.reset()
             self.progress.reset()
             self._causes.clear()
-            self.driven.clear()
+            self.driven.truncate_at(pose[0], pose[1])  # the way it came stays there for the next back-up
         return Decision(command, State.STALLED, reason, route=self.route)
 
     def _route_heading(self, pose):
@@ -299,15 +299,25 @@ class NavigationController:
     # What a stall is put down to, by what tracking saw in its last cycles (the most telling first).
     CAUSES = ("no route past lethal cells", "every rollout collides", "an obstacle in the footprint's clearance",
               "no rollout gains ground worth its risk")
+    # Driving commanded but the chair not moving: ground it cannot climb (a slope, mud) or something holding
+    # it. Said only when most of the last cycles saw it: a chair setting off lags its command for a cycle.
+    NOT_MOVING = "the chair does not move as commanded: a slope or ground it cannot climb, or held"
+    COMMANDED_SPEED = 0.04  # m/s asked for ...
+    STANDING_SPEED = 0.01  # m/s ... while the chair moves slower than this
 
     def _stall_cause(self) -> str:
-        seen = set(self._causes[-20:])
+        recent = self._causes[-20:]
+        if recent and recent.count(self.NOT_MOVING) * 2 >= len(recent):
+            return self.NOT_MOVING
+        seen = set(recent)
         return next((c for c in self.CAUSES if c in seen), self.CAUSES[-1])
 
-    def _note(self, decision: Decision, in_clearance: bool, pose) -> Decision:
+    def _note(self, decision: Decision, in_clearance: bool, pose, velocity=(0.0, 0.0)) -> Decision:
         """Keep what this cycle saw (for a stall's reason) and how near the goal the chair has got."""
         if decision.state is State.BLOCKED:
             cause = self.CAUSES[0] if decision.route is None else self.CAUSES[1]
+        elif abs(decision.command[0]) >= self.COMMANDED_SPEED and abs(velocity[0]) < self.STANDING_SPEED:
+            cause = self.NOT_MOVING
         else:
             cause = self.CAUSES[2] if in_clearance else self.CAUSES[3]
         self._causes = (self._causes + [cause])[-20:]
@@ -347,7 +357,7 @@ class NavigationController:
             return self._note(Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: "
                                        "stopping", route=self.route, target=target), result.in_clearance, pose)
         return self._note(Decision(result.command, State.ACTIVE, "tracking the route", result.plan, self.route,
-                                   target), result.in_clearance, pose)
+                                   target), result.in_clearance, pose, velocity)
 
 
 def _union_geometry(geometries, resolution: float) -> GridGeometry:

@@ -82,16 +82,28 @@ class DrivenPath:
         self.points.clear()
 
     def back_along(self, x: float, y: float, distance: float):
-        """The point ``distance`` m back along the path from (x, y) (the oldest if it is shorter), or None."""
-        if len(self.points) < 2:
-            return None
-        travelled, (px, py) = 0.0, (x, y)
+        """The newest point of the path ``distance`` m (straight line) back from (x, y), or the farthest
+        one if none is that far; None when no point is more than 0.1 m away. Straight-line distance, not
+        along the path: a chair that jittered on the spot while stuck leaves points that zigzag within
+        a few centimetres, and retracing them would back it up nowhere."""
+        best, best_d = None, 0.1
         for qx, qy in reversed(self.points):
-            travelled += math.hypot(qx - px, qy - py)
-            px, py = qx, qy
-            if travelled >= distance:
-                break
-        return (px, py) if travelled > 0.1 else None
+            d = math.hypot(qx - x, qy - y)
+            if d > best_d:
+                best, best_d = (qx, qy), d
+                if d >= distance:
+                    break
+        return best
+
+    def truncate_at(self, x: float, y: float) -> None:
+        """Forget the points newer than the one nearest (x, y): after a back-up they lie ahead of the chair,
+        and the next back-up must not drive it forward along them."""
+        if not self.points:
+            return
+        d = [math.hypot(qx - x, qy - y) for qx, qy in self.points]
+        nearest = int(np.argmin(d))
+        for _ in range(len(self.points) - nearest - 1):
+            self.points.pop()
 
 
 class Step(enum.Enum):

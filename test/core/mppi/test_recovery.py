@@ -23,8 +23,9 @@ def person_at(mu, x, y):
     return fill(mu.copy(), x - 0.3, x + 0.3, y - 0.3, y + 0.3, 1.0)
 
 
-def run(scene, goal, start=(0.0, 0.0, 0.0), seconds=90.0, settings=None):
-    """The closed loop of navigation_world.drive, with the world ``scene(t)`` changing over time."""
+def run(scene, goal, start=(0.0, 0.0, 0.0), seconds=90.0, settings=None, held=lambda t: False):
+    """The closed loop of navigation_world.drive, with the world ``scene(t)`` changing over time; while
+    ``held(t)`` the chair does not move whatever it is commanded (a slope it cannot climb)."""
     settings = settings or paper_settings()
     ctrl = NavigationController(settings)
     ctrl.set_goal(*goal)
@@ -40,7 +41,7 @@ def run(scene, goal, start=(0.0, 0.0, 0.0), seconds=90.0, settings=None):
         decisions.append(decision)
         if decision.state in (State.REACHED, State.ABORTED):
             break
-        v, w = decision.command
+        v, w = (0.0, 0.0) if held(i * dt) else decision.command
         pose += (v * math.cos(pose[2]) * dt, v * math.sin(pose[2]) * dt, w * dt)
         velocity = (v, w)
         poses.append(pose.copy())
@@ -65,6 +66,49 @@ def test_driven_path_gives_the_point_a_distance_back():
     back = path.back_along(2.0, 0.0, 0.6)
     assert abs(back[0] - 1.4) < 0.061 and back[1] == 0.0
     assert path.back_along(2.0, 0.0, 50.0) == (0.0, 0.0)  # shorter than asked: its oldest point
+
+
+def test_a_back_up_is_measured_in_a_straight_line_not_along_jitter():
+    # The chair drove 2 m, then jittered back and forth 6 cm on the spot while stuck (as against a slope
+    # it cannot climb): 0.6 m back along the points is still on the spot; 0.6 m away is back down the way.
+    path = DrivenPath()
+    for x in np.arange(0.0, 2.01, 0.01):
+        path.add(x, 0.0)
+    for _ in range(20):
+        path.add(1.94, 0.0)
+        path.add(2.0, 0.0)
+    back = path.back_along(2.0, 0.0, 0.6)
+    assert abs(back[0] - 1.4) < 0.061
+    assert DrivenPath().back_along(0.0, 0.0, 0.6) is None
+    tiny = DrivenPath()
+    tiny.add(0.0, 0.0)
+    tiny.add(0.06, 0.0)
+    assert tiny.back_along(0.06, 0.0, 0.6) is None  # nothing more than 0.1 m back: no back-up
+
+
+def test_after_a_back_up_the_path_ahead_of_the_chair_is_forgotten_and_the_rest_kept():
+    path = DrivenPath()
+    for x in np.arange(0.0, 2.01, 0.01):
+        path.add(x, 0.0)
+    path.truncate_at(1.4, 0.0)  # backed up from 2.0 to 1.4
+    assert abs(path.points[-1][0] - 1.4) < 0.031 and abs(path.points[0][0]) < 1e-9
+    back = path.back_along(1.4, 0.0, 0.6)
+    assert abs(back[0] - 0.8) < 0.061  # the next back-up goes on down the way it came, not forward
+    before = list(path.points)
+    path.truncate_at(1.4, 0.0)  # a recovery that did not move the chair forgets nothing
+    assert list(path.points) == before
+
+
+def test_a_chair_that_does_not_move_as_commanded_says_so():
+    # Open ground, the goal 6 m ahead; from 2 s on the chair stays where it is whatever it is told (a
+    # slope too steep for its motors): the stall is put down to that, not to the map.
+    poses, decisions, ctrl = run(lambda t: corridor(), (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=20.0,
+                                 held=lambda t: t >= 2.0)
+    stalled = [d for d in decisions if d.state is State.STALLED]
+    assert stalled, "no stall while the chair stood still"
+    assert stalled[0].reason.startswith(f"stalled ({NavigationController.NOT_MOVING}): recovery 1")
+    free = run(lambda t: corridor(), (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=20.0)[1]
+    assert free[-1].state is State.REACHED and not any(d.state is State.STALLED for d in free)
 
 
 def test_a_person_who_never_moves_is_a_stall_with_its_reason_then_an_abort():
