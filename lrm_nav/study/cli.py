@@ -24,7 +24,7 @@ from lrm_nav.world_files import load_layout
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
           "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",
-          "person_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "recoveries"]
+          "person_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "recoveries", "reason"]
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
 
 
@@ -171,6 +171,10 @@ def write_tables(out: Path, rows, densities, methods) -> None:
             outcomes = [sum(1 for r in runs if r["outcome"] == o) for o in ("success", "timeout", "stuck", "aborted")]
             lines.append(f"| {rho:g} | {LABELS.get(method, method)} | {len(runs)} | "
                          + " | ".join(str(v) for v in sums + outcomes) + " |")
+    failed = sorted((r for r in rows if not r["success"]), key=lambda r: (r["rho"], r["index"], order.index(r["method"])))
+    lines += ["", f"## Failed runs ({len(failed)} of {len(rows)}), each with the reason it ended on", ""]
+    lines += [f"- rho {r['rho']:g} run {r['index']} ({r['profile']}), {LABELS.get(r['method'], r['method'])}: "
+              f"{r['outcome']} after {r['time_s']:.0f} s, {r.get('reason') or 'no reason recorded'}" for r in failed]
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 
@@ -440,7 +444,8 @@ def write_summary(path: Path, labels, grid, args, engine: dict, runs: int, setti
     """``summary.json``: what was run (settings, seeds, engine), how long it took, and which runs failed."""
     import json
 
-    failed = [{"setting": label, "rho": r["rho"], "index": r["index"], "method": r["method"], "outcome": r["outcome"]}
+    failed = [{"setting": label, "rho": r["rho"], "index": r["index"], "method": r["method"], "outcome": r["outcome"],
+               "reason": r.get("reason", "")}
               for label, rows in zip(labels, settings_rows) for r in rows if not r["success"]]
     summary = {
         "settings": [{"label": label, "parameters": {f"{n}.{p}": v for (n, p), v in s.items()}}

@@ -185,6 +185,7 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
     least_clearance = math.inf
     progress_at, progress_pos = 0.0, np.array(trial.start[:2])
     outcome = "timeout"
+    reason = f"not reached in {timeout:.0f} s"
     while t < timeout:
         x, y, yaw = sim.chair.pose
         if t >= next_frame:
@@ -196,10 +197,10 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
             pipeline.publish_layers(x, y, t)
         decision = pipeline.control((x, y, yaw), sim.chair.velocity, t)
         if decision.state is State.REACHED:
-            outcome = "success"
+            outcome, reason = "success", decision.reason
             break
         if decision.state is State.ABORTED:  # the controller's recoveries did not help: it gave up, and said why
-            outcome = "aborted"
+            outcome, reason = "aborted", decision.reason
             break
         # The people walk at the control rate; their bodies glide to the new places over the physics steps.
         sim.move_people(dt)
@@ -212,10 +213,12 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         if math.hypot(x - progress_pos[0], y - progress_pos[1]) > rules.stuck_distance:
             progress_at, progress_pos = t, np.array([x, y])
         elif t - progress_at > rules.stuck_seconds:
-            outcome = "stuck"
+            outcome, reason = "stuck", f"no {rules.stuck_distance} m of progress in {rules.stuck_seconds} s"
             break
-    return _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path,
-                   pipeline.controller.recoveries)
+    record = _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path,
+                     pipeline.controller.recoveries)
+    record["reason"] = reason  # the controller's own words where it ended the run
+    return record
 
 
 def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rules, keep_path, recoveries) -> dict:
