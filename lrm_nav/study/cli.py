@@ -157,9 +157,9 @@ def write_tables(out: Path, rows, densities, methods) -> None:
     lines += ["", "## Beyond the paper: contacts, recoveries and outcomes", "",
               "Contact events summed over all runs, by what was hit and, for people, who moved into whom (the",
               "chair moving into a person, or a person walking into the chair while it was stopped or slower);",
-              "recovery steps (wait, back up, spin, replan) summed; runs by outcome.", "",
+              "recoveries begun (each a wait, back-up, turn and replan) summed; runs by outcome.", "",
               "| rho | method | runs | structure contacts | chair into person | person into chair "
-              "| recovery steps | reached | timeout | stuck | aborted |",
+              "| recoveries | reached | timeout | stuck | aborted |",
               "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for rho in densities:
         for method in order:
