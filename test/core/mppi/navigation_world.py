@@ -52,20 +52,28 @@ def drive(mu, goal, settings=None, start=(0.0, 0.0, 0.0), steps=400, precomputed
         ctrl.set_precomputed("static", np.where(mu >= 1.0, 100.0, 0.0).astype(np.float32), WORLD)
         ctrl.set_precomputed("slope", np.where(mu < 1.0, mu * 100.0, 0.0).astype(np.float32), WORLD)
     ctrl.set_goal(*goal)
+    return closed_loop(ctrl, lambda t, pose: mu, start, steps)
+
+
+def closed_loop(ctrl, scene, start, steps, held=lambda t: False):
+    """Step ``ctrl`` with the window of ``scene(t, pose)`` (a world-sized grid) around a perfect unicycle
+    until it reaches or gives up its goal; while ``held(t)`` the chair does not move whatever it is
+    commanded. Returns (poses, decisions)."""
     pose = np.array(start, dtype=np.float64)
     velocity = (0.0, 0.0)
-    dt = settings.mppi.dt
+    dt = ctrl.settings.mppi.dt
     poses, decisions = [pose.copy()], []
     for i in range(steps):
+        mu = scene(i * dt, pose)
         window = GridGeometry.rolling_window(pose[0], pose[1], 10.0, 0.3)
         col0 = int(round((window.origin_x - WORLD.origin_x) / 0.3))
         row0 = int(round((window.origin_y - WORLD.origin_y) / 0.3))
         ctrl.set_fused(mu[row0 : row0 + window.height, col0 : col0 + window.width], window)
         decision = ctrl.step(tuple(pose), velocity, now=i * dt)
         decisions.append(decision)
-        if decision.state is State.REACHED:
+        if decision.state in (State.REACHED, State.ABORTED):
             break
-        v, w = decision.command
+        v, w = (0.0, 0.0) if held(i * dt) else decision.command
         pose[0] += v * math.cos(pose[2]) * dt
         pose[1] += v * math.sin(pose[2]) * dt
         pose[2] += w * dt

@@ -2,10 +2,9 @@
 own path, turns to the route, replans, and gives the goal up with a reason when nothing helps; a goal
 beside a risky patch is reached rather than approached for ever."""
 
-import math
 
 import numpy as np
-from navigation_world import WORLD, drive, fill, outline_hits_lethal, paper_settings, world_grid
+from navigation_world import closed_loop, drive, fill, outline_hits_lethal, paper_settings, world_grid
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.controller import NavigationController, State
@@ -24,28 +23,15 @@ def person_at(mu, x, y):
 
 
 def run(scene, goal, start=(0.0, 0.0, 0.0), seconds=90.0, settings=None, held=lambda t: False):
-    """The closed loop of navigation_world.drive, with the world ``scene(t)`` changing over time; while
-    ``held(t)`` the chair does not move whatever it is commanded (a slope it cannot climb)."""
+    """navigation_world's closed loop with the world ``scene(t)`` (or ``scene(t, pose)``) changing over
+    time; while ``held(t)`` the chair does not move whatever it is commanded (a slope it cannot climb).
+    Returns (poses, decisions, the controller)."""
     settings = settings or paper_settings()
     ctrl = NavigationController(settings)
     ctrl.set_goal(*goal)
-    pose, velocity, dt = np.array(start, float), (0.0, 0.0), settings.mppi.dt
-    poses, decisions = [pose.copy()], []
-    for i in range(int(seconds / dt)):
-        mu = scene(i * dt, pose) if scene.__code__.co_argcount == 2 else scene(i * dt)
-        window = GridGeometry.rolling_window(pose[0], pose[1], 10.0, 0.3)
-        col0 = int(round((window.origin_x - WORLD.origin_x) / 0.3))
-        row0 = int(round((window.origin_y - WORLD.origin_y) / 0.3))
-        ctrl.set_fused(mu[row0: row0 + window.height, col0: col0 + window.width], window)
-        decision = ctrl.step(tuple(pose), velocity, now=i * dt)
-        decisions.append(decision)
-        if decision.state in (State.REACHED, State.ABORTED):
-            break
-        v, w = (0.0, 0.0) if held(i * dt) else decision.command
-        pose += (v * math.cos(pose[2]) * dt, v * math.sin(pose[2]) * dt, w * dt)
-        velocity = (v, w)
-        poses.append(pose.copy())
-    return np.array(poses), decisions, ctrl
+    world = scene if scene.__code__.co_argcount == 2 else (lambda t, pose: scene(t))
+    poses, decisions = closed_loop(ctrl, world, start, int(seconds / settings.mppi.dt), held)
+    return poses, decisions, ctrl
 
 
 def test_progress_checker_counts_movement_not_time():
