@@ -53,6 +53,7 @@ class CameraInputs:
         self._newest: dict[str, dict[str, object]] = {}  # per camera: depth and image queues, newest info
         self.dropped = 0  # depth frames never taken (a newer pair was taken first, or no partner came)
         self.taken = 0
+        self._held: dict[str, CameraFrame] = {}  # per camera: a decoded frame waiting for its pose
         qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
             base = ns.rstrip("/")
@@ -86,26 +87,39 @@ class CameraInputs:
         return keep
 
     def take(self) -> list[CameraFrame]:
-        """The frames that arrived since the last call, one per camera at most (its newest paired one),
-        decoded and checked."""
+        """The frames that arrived since the last call, one per camera at most (its newest paired one, else
+        a frame held back for its pose), decoded and checked."""
         frames = []
         for ns, newest in self._newest.items():
-            depths, images, info_msg = newest["depth"], newest["image"], newest["info"]
-            if not depths or info_msg is None:
-                continue  # not all of the camera's topics have arrived yet
-            pair = self._newest_pair(depths, images)
-            if pair is None:
-                continue  # no partner image yet; a later tick will pair them
-            depth_index, image_msg = pair
-            depth_msg = depths[depth_index]
-            for _ in range(depth_index + 1):  # it and every older depth image are done with
-                depths.popleft()
-            self.dropped += depth_index
-            self.taken += 1
-            frame = self._decode(ns, stamp_seconds(depth_msg.header.stamp), depth_msg, info_msg, image_msg)
+            frame = self._take_new(ns, newest)
+            held = self._held.pop(ns, None)
+            if frame is None:
+                frame = held
+            elif held is not None:
+                self.dropped += 1  # a newer frame of the camera came before the held one's pose
             if frame is not None:
                 frames.append(frame)
         return frames
+
+    def hold(self, frame: CameraFrame) -> None:
+        """Hand ``frame`` out again at the next ``take`` (unless a newer one of its camera comes): its
+        pose has not arrived yet, as tf2's message filter holds a message for its transform."""
+        self._held[frame.camera] = frame
+
+    def _take_new(self, ns, newest):
+        depths, images, info_msg = newest["depth"], newest["image"], newest["info"]
+        if not depths or info_msg is None:
+            return None  # not all of the camera's topics have arrived yet
+        pair = self._newest_pair(depths, images)
+        if pair is None:
+            return None  # no partner image yet; a later tick will pair them
+        depth_index, image_msg = pair
+        depth_msg = depths[depth_index]
+        for _ in range(depth_index + 1):  # it and every older depth image are done with
+            depths.popleft()
+        self.dropped += depth_index
+        self.taken += 1
+        return self._decode(ns, stamp_seconds(depth_msg.header.stamp), depth_msg, info_msg, image_msg)
 
     def _newest_pair(self, depths, images):
         """(index in ``depths``, image) of the newest depth image with an image within ``sync_slop`` of its
@@ -161,6 +175,9 @@ class OdomTracker:
 
     # Seconds of poses kept to place images by their stamp: a camera frame is never this late.
     KEEP_SECONDS = 2.0
+    # A frame up to this much newer than the newest pose waits for its pose rather than being dropped:
+    # odometry and images come on their own topics, and the pose that covers a frame can come after it.
+    WAIT_FOR_POSE = 0.5  # s
 
     def __init__(self, node, guard):
         self._node = node
@@ -177,6 +194,11 @@ class OdomTracker:
         self._guard.accept("odom", "pose received")
         self.history.add(stamp_seconds(msg.header.stamp), odometry[2])
         self.received_at = self._node.get_clock().now().nanoseconds * 1e-9
+
+    def awaits(self, stamp: float) -> bool:
+        """Whether a frame stamped ``stamp`` is newer than every pose so far, by less than WAIT_FOR_POSE."""
+        latest = self.history.latest()
+        return latest is not None and stamp != 0.0 and 0.0 < stamp - latest[0] <= self.WAIT_FOR_POSE
 
     def pose_at(self, stamp: float, tolerance: float = 0.1):
         """The pose nearest ``stamp``; an unstamped image (0) takes the newest pose."""
@@ -197,7 +219,9 @@ def placed_frames(inputs: CameraInputs, odom: OdomTracker, status, now: float, o
     placed = []
     for frame in frames:
         pose = odom.pose_at(frame.stamp)
-        if pose is None:
+        if pose is None and odom.awaits(frame.stamp):
+            inputs.hold(frame)  # its pose is still on its way
+        elif pose is None:
             status.report(key, WARN, f"{frame.camera}: no pose near the frame's stamp; frame dropped")
         else:
             placed.append((frame, pose))

@@ -6,9 +6,10 @@ from builtin_interfaces.msg import Time
 
 from lrm_nav.core.bounds import InputBounds
 from lrm_nav.core.camera import Intrinsics
-from lrm_nav.io.camera_inputs import CameraInputs
+from lrm_nav.io.camera_inputs import CameraInputs, OdomTracker, placed_frames
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.inputs import InputGuard
+from lrm_nav.io.pose_msg import odometry_msg
 
 
 class _Status:
@@ -16,11 +17,19 @@ class _Status:
         pass
 
 
+class _Clock:
+    def now(self):
+        return type("Now", (), {"nanoseconds": 0})()
+
+
 class _Node:
     """Stands in for the node: keeps each subscription's callback by topic."""
 
     def __init__(self):
         self.callbacks = {}
+
+    def get_clock(self):
+        return _Clock()
 
     def create_subscription(self, msg_type, topic, callback, qos):
         self.callbacks[topic] = callback
@@ -32,9 +41,9 @@ def _stamp(seconds):
     return Time(sec=int(seconds), nanosec=int(round((seconds % 1) * 1e9)))
 
 
-def _inputs():
-    node = _Node()
-    guard = InputGuard(_Status(), InputBounds(), "map")
+def _inputs(node=None, guard=None):
+    node = node or _Node()
+    guard = guard or InputGuard(_Status(), InputBounds(), "map")
     inputs = CameraInputs(node, guard, ["cam"], "color", sync_slop=0.01, image_qos="reliable")
     intrinsics = Intrinsics(fx=50.0, fy=50.0, cx=8.0, cy=6.0, width=16, height=12)
     node.callbacks["cam/color/camera_info"](camera_info_msg(intrinsics))
@@ -88,3 +97,35 @@ def test_a_depth_image_with_no_partner_waits_and_then_falls_out_counted():
     _color(node, 1.15)
     assert [round(f.stamp, 3) for f in inputs.take()] == [1.15]
     assert inputs.dropped == 3
+
+
+def _odom(node, t, x):
+    node.callbacks["/odom"](odometry_msg(_stamp(t), "map", "base_link", (x, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), 0.5, 0.0))
+
+
+def test_a_frame_newer_than_every_pose_waits_for_its_pose_and_is_placed_where_the_chair_was():
+    node, guard = _Node(), InputGuard(_Status(), InputBounds(), "map")
+    _, inputs = _inputs(node, guard)
+    odom = OdomTracker(node, guard)
+    _odom(node, 1.0, 0.0)
+    _depth(node, 1.3)
+    _color(node, 1.3)
+    assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []  # no pose near 1.3 s yet
+    assert inputs.dropped == 0
+    _odom(node, 1.3, 0.15)
+    placed = placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain")
+    assert [round(f.stamp, 3) for f, _ in placed] == [1.3]
+    assert abs(placed[0][1].translation[0] - 0.15) < 1e-9  # the pose at its stamp, not the older one
+    assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []  # and only once
+
+
+def test_a_frame_far_newer_than_every_pose_is_dropped_not_held():
+    node, guard = _Node(), InputGuard(_Status(), InputBounds(), "map")
+    _, inputs = _inputs(node, guard)
+    odom = OdomTracker(node, guard)
+    _odom(node, 1.0, 0.0)
+    _depth(node, 2.0)  # a second ahead of the newest pose: not odometry that is merely late
+    _color(node, 2.0)
+    assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []
+    _odom(node, 2.0, 0.5)
+    assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []  # it was not kept
