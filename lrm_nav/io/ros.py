@@ -153,6 +153,9 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
         logger.fatal(str(err) if isinstance(err, NodeStartupError) else f"invalid parameter: {err}")
         code = 1
     finally:
+        # A process that cannot finish its clean-up (a DDS shutdown that never returns) must still end:
+        # a launcher or the lifecycle manager waits for the exit to restart it or report it.
+        _exit_if_stuck(CLEANUP_TIMEOUT, code)
         try:
             if node is not None:
                 if getattr(node, "active", False) and rclpy.ok():
@@ -163,6 +166,26 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
         except KeyboardInterrupt:  # a second Ctrl-C during clean-up: the process is ending anyway
             pass
     return code
+
+
+CLEANUP_TIMEOUT = 10.0  # s a node's clean-up may take before the process ends without it
+
+
+def _exit_if_stuck(seconds: float, code: int) -> None:
+    """End the process with ``code`` if it is still running ``seconds`` from now (a daemon timer: a
+    process that finishes first never sees it)."""
+    import os
+    import sys
+    import threading
+
+    def give_up():
+        sys.stderr.write(f"clean-up did not finish in {seconds:g} s: exiting\n")
+        sys.stderr.flush()
+        os._exit(code or 1)
+
+    timer = threading.Timer(seconds, give_up)
+    timer.daemon = True
+    timer.start()
 
 
 class NodeStartupError(RuntimeError):
