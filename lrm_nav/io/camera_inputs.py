@@ -52,7 +52,6 @@ class CameraInputs:
         self._slop = sync_slop
         self._newest: dict[str, dict[str, object]] = {}  # per camera: depth and image queues, newest info
         self.dropped = 0  # depth frames never taken (a newer pair was taken first, or no partner came)
-        self.taken = 0
         self._held: dict[str, CameraFrame] = {}  # per camera: a decoded frame waiting for its pose
         qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
@@ -118,7 +117,6 @@ class CameraInputs:
         for _ in range(depth_index + 1):  # it and every older depth image are done with
             depths.popleft()
         self.dropped += depth_index
-        self.taken += 1
         return self._decode(ns, stamp_seconds(depth_msg.header.stamp), depth_msg, info_msg, image_msg)
 
     def _newest_pair(self, depths, images):

@@ -218,12 +218,11 @@ class SegformerSegmenter:
 def export_onnx(model_dir, out_path, opset: int = 17) -> Path:
     """A Hugging Face SegFormer folder -> an ONNX file (dynamic batch) and its labels beside it."""
     import torch
-    from transformers import SegformerForSemanticSegmentation
 
     folder = Path(model_dir)
     torch_model = _TorchModel(folder, "cpu")
     size, mean, std = torch_model.preprocessing
-    model = SegformerForSemanticSegmentation.from_pretrained(str(folder), local_files_only=True).eval()
+    model = torch_model.model
 
     class Logits(torch.nn.Module):
         def __init__(self, inner):

@@ -64,7 +64,6 @@ class TerrainLayerNode(ManagedNode):
         self.timer(1.0, self._report_frames)
         self._work = threading.Condition()
         self._pending = None  # (frames with poses, node time) for the worker: only the newest is kept
-        self._busy = False
         self.processed = self.replaced = 0
         self._stopping = False
         self._worker = threading.Thread(target=self._run_worker, name="terrain_inference", daemon=True)

@@ -215,13 +215,12 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         elif t - progress_at > rules.stuck_seconds:
             outcome, reason = "stuck", f"no {rules.stuck_distance} m of progress in {rules.stuck_seconds} s"
             break
-    record = _record(trial, method, setting, sim, np.array(path), outcome, t, least_clearance, rules, keep_path,
-                     pipeline.controller.recoveries)
-    record["reason"] = reason  # the controller's own words where it ended the run
-    return record
+    return _record(trial, method, setting, sim, np.array(path), outcome, reason, t, least_clearance, rules,
+                   keep_path, pipeline.controller.recoveries)
 
 
-def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rules, keep_path, recoveries) -> dict:
+def _record(trial, method, setting, sim, path, outcome, reason, t, least_clearance, rules, keep_path,
+            recoveries) -> dict:
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
     geometry = setting.slope[1]
     col, row = geometry.world_to_cell(path[:, 0], path[:, 1])
@@ -232,6 +231,7 @@ def _record(trial, method, setting, sim, path, outcome, t, least_clearance, rule
     record = {
         **{k: v for k, v in asdict(trial).items() if k not in ("start", "goal")},
         "method": method, "outcome": outcome, "success": int(success),
+        "reason": reason,  # the controller's own words where it ended the run, or the study's rule
         "path_m": round(length, 3), "shortest_m": round(setting.optimal, 3),
         "spl": round(setting.optimal / max(length, setting.optimal), 4) if success else 0.0,
         "clearance_m": round(least_clearance, 4) if math.isfinite(least_clearance) else 0.0,

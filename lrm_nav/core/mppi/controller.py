@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +117,7 @@ class NavigationController:
         self._stalls = 0  # stalls in a row, without getting nearer the goal in between
         self._best_remaining = math.inf  # the least cost-to-go (m) the chair has reached for this goal
         self._remaining_at_stall = math.inf
-        self._causes: list[str] = []  # what the last cycles' tracking saw, for a stall's reason
+        self._causes: deque[str] = deque(maxlen=20)  # what the last cycles' tracking saw, for a stall's reason
 
     # Inputs -------------------------------------------------------------------------------------------
     def set_goal(self, x: float, y: float, yaw: float = 0.0) -> None:
@@ -124,17 +125,20 @@ class NavigationController:
         with (a goal 1e300 m away made every rollout's terminal cost NaN)."""
         check_coordinates((x, y, yaw), "goal")
         self.goal = (float(x), float(y), float(yaw))
-        self.route = None
-        self._planned_at = -math.inf
-        self.optimizer.reset()
+        self._track_afresh()
         self._forget_stalls()
         self.recoveries = 0
 
     def clear_goal(self) -> None:
         self.goal = None
-        self.route = None
-        self.optimizer.reset()
+        self._track_afresh()
         self._forget_stalls()
+
+    def _track_afresh(self) -> None:
+        """Plan a new route at the next cycle and start MPPI from rest."""
+        self.route = None
+        self._planned_at = -math.inf
+        self.optimizer.reset()
 
     def _forget_stalls(self) -> None:
         self.progress.reset()
@@ -278,9 +282,7 @@ class NavigationController:
         if recovery.done():
             # Replan from where the recovery left the chair, and track afresh.
             self.recovery = None
-            self.route = None
-            self._planned_at = -math.inf
-            self.optimizer.reset()
+            self._track_afresh()
             self.progress.reset()
             self._causes.clear()
             self.driven.truncate_at(pose[0], pose[1])  # the way it came stays there for the next back-up
@@ -306,7 +308,7 @@ class NavigationController:
     STANDING_SPEED = 0.01  # m/s ... while the chair moves slower than this
 
     def _stall_cause(self) -> str:
-        recent = self._causes[-20:]
+        recent = self._causes
         if recent and recent.count(self.NOT_MOVING) * 2 >= len(recent):
             return self.NOT_MOVING
         seen = set(recent)
@@ -320,7 +322,7 @@ class NavigationController:
             cause = self.NOT_MOVING
         else:
             cause = self.CAUSES[2] if in_clearance else self.CAUSES[3]
-        self._causes = (self._causes + [cause])[-20:]
+        self._causes.append(cause)
         if self.cost_to_go is not None:
             remaining = float(self.cost_to_go.lookup(np.array([pose[0]], np.float32), np.array([pose[1]], np.float32))[0])
             self._best_remaining = min(self._best_remaining, remaining)

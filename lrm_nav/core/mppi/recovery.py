@@ -78,9 +78,6 @@ class DrivenPath:
         if not self.points or math.hypot(x - self.points[-1][0], y - self.points[-1][1]) >= self.SPACING:
             self.points.append((float(x), float(y)))
 
-    def clear(self) -> None:
-        self.points.clear()
-
     def back_along(self, x: float, y: float, distance: float):
         """The newest point of the path ``distance`` m (straight line) back from (x, y), or the farthest
         one if none is that far; None when no point is more than 0.1 m away. Straight-line distance, not
