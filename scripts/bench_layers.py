@@ -146,39 +146,27 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
                   f"({verdict})   ({t_random:.1f} ms)")
 
 
-def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
-    """terrain_layer as a process on ``model``, fed 640x480 colour and depth at 20 Hz per camera over DDS:
-    the rate of /lrm/risk/terrain it reaches, and the frames it dropped (newest kept)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from nav_msgs.msg import OccupancyGrid, Odometry
+def feed_cameras(cameras: int) -> None:
+    """Publish 640x480 colour, depth and camera_info at 20 Hz per camera, with /odom, until killed: the
+    camera drivers of ``bench_node_rate``, in a process of their own as a driver would be."""
+    import rclpy
+    from nav_msgs.msg import Odometry
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import CameraInfo, Image
 
     from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
     from lrm_nav.io.image_msg import camera_info_msg, image_msg
-    from lrm_nav.io.ros import LIVE_QOS
-    from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.process import NodeProcess, wait_for
 
     _, k, depth, _ = scene_frame()
-    names = ["cam_left", "cam_right"][:cameras]
-    harness = BackgroundNode("bench_layers_feed")
-    node = harness.node
+    rclpy.init()
+    node = rclpy.create_node("bench_layers_cameras")
+    names = CAMERAS[:cameras]
     pubs = {ns: (node.create_publisher(Image, f"/{ns}/color/image_raw", IMAGE_RELIABLE_QOS),
                  node.create_publisher(Image, f"/{ns}/depth/image_raw", IMAGE_RELIABLE_QOS),
                  node.create_publisher(CameraInfo, f"/{ns}/color/camera_info", IMAGE_RELIABLE_QOS)) for ns in names}
     odom_pub = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
     rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
     depth_mm = np.nan_to_num(depth * 1000.0).round()
-    arrivals, drops = [], {}
-    node.create_subscription(OccupancyGrid, "/lrm/risk/terrain", lambda m: arrivals.append(time.monotonic()), LIVE_QOS)
-
-    def on_diag(msg):
-        for status in msg.status:
-            for kv in status.values:
-                drops[kv.key] = int(kv.value)
-
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
 
     def feed():
         stamp = node.get_clock().now().to_msg()
@@ -191,20 +179,65 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
             color_pub.publish(image_msg(rgb, "rgb8", stamp=stamp))
             depth_pub.publish(image_msg(depth_mm, "16UC1", stamp=stamp))
 
-    harness.every(0.05, feed)  # 20 Hz per camera, as a RealSense at its lowest colour rate
+    node.create_timer(0.05, feed)  # 20 Hz per camera, as a RealSense at its lowest colour rate
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+
+
+CAMERAS = ["cam_left", "cam_right"]
+
+
+def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
+    """terrain_layer as a process on ``model``, fed 640x480 colour and depth at 20 Hz per camera over DDS
+    by a camera process: the rate of /lrm/risk/terrain it reaches, and the frames it dropped (newest kept)."""
+    import signal
+    import subprocess
+    import sys
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import OccupancyGrid
+
+    from lrm_nav.io.ros import LIVE_QOS
+    from lrm_nav.io.spin import BackgroundNode
+    from lrm_nav.process import NodeProcess, wait_for
+
+    harness = BackgroundNode("bench_layers_probe")
+    node = harness.node
+    arrivals, drops = [], {}
+    node.create_subscription(OccupancyGrid, "/lrm/risk/terrain", lambda m: arrivals.append(time.monotonic()), LIVE_QOS)
+
+    def on_diag(msg):
+        for status in msg.status:
+            for kv in status.values:
+                drops[kv.key] = int(kv.value)
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    # The cameras in a process of their own, as their drivers are: fed from this one (where the models
+    # were just built and exported, and the probe spins), the node got a third of the colour images less.
+    feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras)], start_new_session=True)
     proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,
-                                                "cameras": names}, log_path=model.parent / "terrain_layer.log").start()
+                                                "cameras": CAMERAS[:cameras]},
+                       log_path=model.parent / "terrain_layer.log").start()
     try:
         wait_for(lambda: len(arrivals) > 3, 120.0)
+        time.sleep(1.0)  # past the first frames (numba and ONNX Runtime warm up)
         start, n0 = time.monotonic(), len(arrivals)
         d0 = dict(drops)
-        feeder0, node0 = time.process_time(), _cpu_seconds(proc.proc.pid)
+        feeder0, node0, probe0 = _cpu_seconds(feeder.pid), _cpu_seconds(proc.proc.pid), time.process_time()
         time.sleep(seconds)
         n1, d1 = len(arrivals), dict(drops)
-        feeder_cpu = (time.process_time() - feeder0) / seconds
+        feeder_cpu = (_cpu_seconds(feeder.pid) - feeder0) / seconds
         node_cpu = (_cpu_seconds(proc.proc.pid) - node0) / seconds
+        probe_cpu = (time.process_time() - probe0) / seconds
     finally:
         proc.stop()
+        feeder.send_signal(signal.SIGINT)
+        try:
+            feeder.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            feeder.kill()
         harness.close()
     rate = (n1 - n0) / seconds
     processed = d1.get("frames_processed", 0) - d0.get("frames_processed", 0)
@@ -213,9 +246,10 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     print(f"  terrain_layer process, {cameras} camera(s) at 20 Hz, 640x480 over DDS, {model.name}: "
           f"{rate:5.1f} Hz published, {processed} frames processed and {dropped} dropped (newest kept) in "
           f"{seconds:.0f} s   target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
-    # Both processes share the 2 cores: the feeder's cost (building and serialising the images) is
+    # The processes share the 2 cores: the cameras' cost (building and serialising the images) is
     # cores the node's inference does not get.
-    print(f"    cores busy: feeder {feeder_cpu:.2f}, terrain_layer {node_cpu:.2f} (of {os.cpu_count()})")
+    print(f"    cores busy: cameras {feeder_cpu:.2f}, terrain_layer {node_cpu:.2f}, this probe {probe_cpu:.2f} "
+          f"(of {os.cpu_count()})")
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -232,7 +266,11 @@ def main(argv=None) -> int:
     parser.add_argument("--b2", action="store_true", help="also SegFormer-B2 at 512x512 (for a GPU)")
     parser.add_argument("--no-node", action="store_true", help="skip the terrain_layer process over DDS")
     parser.add_argument("--node-seconds", type=float, default=15.0)
+    parser.add_argument("--feed", type=int, metavar="CAMERAS", help=argparse.SUPPRESS)  # bench_node_rate's cameras
     args = parser.parse_args(argv)
+    if args.feed:
+        feed_cameras(args.feed)
+        return 0
     bench_frames(max(20, args.repeats))
     if args.no_segformer:
         return 0

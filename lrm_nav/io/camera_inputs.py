@@ -44,7 +44,8 @@ class CameraInputs:
     """Subscribes to every camera's topics (through ``guard``'s node) and hands out each new, well-formed,
     paired frame once; a malformed or out-of-bounds image is refused as ``guard`` refuses inputs."""
 
-    def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float, image_qos: str):
+    def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float, image_qos: str,
+                 on_arrival=None):
         if image_kind not in (None, "color", "labels"):
             raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
         self._guard = guard
@@ -53,6 +54,9 @@ class CameraInputs:
         self._newest: dict[str, dict[str, object]] = {}  # per camera: depth and image queues, newest info
         self.dropped = 0  # depth frames never taken (a newer pair was taken first, or no partner came)
         self._held: dict[str, CameraFrame] = {}  # per camera: a decoded frame waiting for its pose
+        # Called after each depth or image message, so that a layer can take a pair the moment it is
+        # complete rather than at its next tick.
+        self._on_arrival = on_arrival
         qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
             base = ns.rstrip("/")
@@ -83,6 +87,8 @@ class CameraInputs:
                 queue.popleft()
                 if role == "depth":
                     self.dropped += 1
+            if self._on_arrival is not None:
+                self._on_arrival()
         return keep
 
     def take(self) -> list[CameraFrame]:

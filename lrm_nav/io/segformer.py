@@ -120,6 +120,9 @@ class _OnnxModel:
         options = ort.SessionOptions()
         if threads:
             options.intra_op_num_threads = threads
+        # Idle pool threads sleep instead of spinning: on a CPU the node shares with its own window thread,
+        # the executor and the DDS threads, spinning doubled a forward pass under load (44 -> 89 ms).
+        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
         try:
             self.session = ort.InferenceSession(str(path), options, providers=providers)
         except Exception as err:  # onnxruntime raises its own exception types for a bad file

@@ -129,3 +129,21 @@ def test_a_frame_far_newer_than_every_pose_is_dropped_not_held():
     assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []
     _odom(node, 2.0, 0.5)
     assert placed_frames(inputs, odom, _Status(), 0.0, 1.0, "terrain") == []  # it was not kept
+
+
+def test_a_pair_is_taken_the_moment_its_second_image_arrives():
+    """With ``on_arrival`` a layer takes each pair from the callback that completes it, not at its next
+    tick: three frames in a row are each handed out once, in order, and nothing is dropped."""
+    node = _Node()
+    guard = InputGuard(_Status(), InputBounds(), "map")
+    taken = []
+    inputs = CameraInputs(node, guard, ["cam"], "color", sync_slop=0.01, image_qos="reliable",
+                          on_arrival=lambda: taken.extend(round(f.stamp, 3) for f in inputs.take()))
+    node.callbacks["cam/color/camera_info"](camera_info_msg(Intrinsics(50.0, 50.0, 8.0, 6.0, 16, 12)))
+    for t in (1.0, 1.05, 1.1):
+        _depth(node, t)
+        assert round(t, 3) not in taken  # its colour image has not come yet
+        _color(node, t)
+        assert taken[-1] == round(t, 3)
+    assert taken == [1.0, 1.05, 1.1]
+    assert inputs.dropped == 0
