@@ -26,6 +26,12 @@ def generate_launch_description():
     def params(name, **overrides):
         return [os.path.join(config, name)] + shared + ([overrides] if overrides else [])
 
+    # A process that publishes camera frames gets a Fast DDS shared-memory segment they fit in
+    # (config/fastdds_camera_frames.xml), unless a profile is set already.
+    profile_variables = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+    frames_env = {} if any(os.environ.get(v) for v in profile_variables) else \
+        {v: os.path.join(config, "fastdds_camera_frames.xml") for v in profile_variables}
+
     args = [
         DeclareLaunchArgument("sim", default_value="true", description="run field_sim in place of the chair"),
         DeclareLaunchArgument("dem_file", default_value="", description="GeoTIFF DEM for slope_layer"),
@@ -37,7 +43,7 @@ def generate_launch_description():
     ]
     nodes = [
         Node(package="lrm_nav", executable="field_sim", name="field_sim", output="screen",
-             parameters=params("field_sim.yaml", seed=LaunchConfiguration("seed")),
+             parameters=params("field_sim.yaml", seed=LaunchConfiguration("seed")), additional_env=frames_env,
              condition=IfCondition(LaunchConfiguration("sim"))),
         Node(package="lrm_nav", executable="slope_layer", name="slope_layer", output="screen",
              parameters=params("slope_layer.yaml", dem_file=LaunchConfiguration("dem_file"),

@@ -199,6 +199,7 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import OccupancyGrid
 
+    from lrm_nav.dds import frame_publisher_env
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
     from lrm_nav.process import NodeProcess, wait_for
@@ -214,9 +215,10 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
                 drops[kv.key] = int(kv.value)
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
-    # The cameras in a process of their own, as their drivers are: fed from this one (where the models
-    # were just built and exported, and the probe spins), the node got a third of the colour images less.
-    feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras)], start_new_session=True)
+    # The cameras in a process of their own, as their drivers are, with the Fast DDS profile for frame
+    # publishers (lrm_nav.dds: without it a third of the colour images never reached the node).
+    feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras)], start_new_session=True,
+                              env=frame_publisher_env(os.environ))
     proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,
                                                 "cameras": CAMERAS[:cameras]},
                        log_path=model.parent / "terrain_layer.log").start()

@@ -37,6 +37,7 @@ def test_colcon_build_gives_the_ros_install_layout_and_the_executables_run(tmp_p
     assert {p.name for p in (ROOT / "config").glob("*.yaml")} <= {p.name for p in (share / "config").iterdir()}
     assert (share / "launch" / "lrm_nav.launch.py").is_file()
     assert (share / "config" / "lrm_nav.rviz").is_file()
+    assert (share / "config" / "fastdds_camera_frames.xml").is_file()  # the frame publishers' DDS profile
 
     # As `source install/setup.bash` would set them: the installed package, not this source tree.
     site = next((install / "lib").glob("python3*/site-packages"))

@@ -11,7 +11,9 @@ size is one error line per topic and the frame is dropped.
 
 from __future__ import annotations
 
+import functools
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,12 +42,21 @@ class CameraFrame:
     image: np.ndarray | None  # RGB (h, w, 3) or class ids (h, w), as asked for
 
 
+@dataclass
+class RawFrame:
+    """A camera's paired messages, not decoded yet: a layer whose stages drop frames decodes only those it
+    takes (``decode``), on its own thread."""
+    camera: str
+    stamp: float  # s, the depth image's header stamp
+    decode: Callable[[], CameraFrame | None]  # the frame, or None (refused as ``take`` would refuse it)
+
+
 class CameraInputs:
     """Subscribes to every camera's topics (through ``guard``'s node) and hands out each new, well-formed,
     paired frame once; a malformed or out-of-bounds image is refused as ``guard`` refuses inputs."""
 
     def __init__(self, node, guard, cameras, image_kind: str | None, sync_slop: float, image_qos: str,
-                 on_arrival=None):
+                 on_arrival=None, decode_later: bool = False):
         if image_kind not in (None, "color", "labels"):
             raise ValueError(f"image_kind must be None, 'color' or 'labels', got {image_kind!r}")
         self._guard = guard
@@ -57,6 +68,7 @@ class CameraInputs:
         # Called after each depth or image message, so that a layer can take a pair the moment it is
         # complete rather than at its next tick.
         self._on_arrival = on_arrival
+        self._decode_later = decode_later  # take hands out RawFrames
         qos = qos_profile_sensor_data if image_qos == "sensor_data" else IMAGE_RELIABLE_QOS
         for ns in cameras:
             base = ns.rstrip("/")
@@ -93,7 +105,7 @@ class CameraInputs:
 
     def take(self) -> list[CameraFrame]:
         """The frames that arrived since the last call, one per camera at most (its newest paired one, else
-        a frame held back for its pose), decoded and checked."""
+        a frame held back for its pose), decoded and checked (with ``decode_later``, RawFrames)."""
         frames = []
         for ns, newest in self._newest.items():
             frame = self._take_new(ns, newest)
@@ -123,7 +135,9 @@ class CameraInputs:
         for _ in range(depth_index + 1):  # it and every older depth image are done with
             depths.popleft()
         self.dropped += depth_index
-        return self._decode(ns, stamp_seconds(depth_msg.header.stamp), depth_msg, info_msg, image_msg)
+        stamp = stamp_seconds(depth_msg.header.stamp)
+        decode = functools.partial(self._decode, ns, stamp, depth_msg, info_msg, image_msg)
+        return RawFrame(ns, stamp, decode) if self._decode_later else decode()
 
     def _newest_pair(self, depths, images):
         """(index in ``depths``, image) of the newest depth image with an image within ``sync_slop`` of its

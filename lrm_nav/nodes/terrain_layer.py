@@ -61,7 +61,8 @@ class TerrainLayerNode(ManagedNode):
         self.stage = TerrainStage(settings, table)
         guard = InputGuard(self.status, settings.bounds, self.world_frame)
         self.inputs = CameraInputs(self, guard, self.stage.cameras, "color" if self.segmenter else "labels",
-                                   settings.sync_slop, camera.image_qos, on_arrival=self._take_frames)
+                                   settings.sync_slop, camera.image_qos, on_arrival=self._take_frames,
+                                   decode_later=True)  # only the frames the inference thread takes
         self.odom = OdomTracker(self, guard)
         self.pub = self.publisher(OccupancyGrid, "/lrm/risk/terrain", LIVE_QOS)
         self.timer(1.0 / camera.rate, self._take_frames)  # frames held for their pose, a stale /odom
@@ -125,6 +126,9 @@ class TerrainLayerNode(ManagedNode):
 
     def _segment(self, batch) -> None:
         """Every camera's newest frame in one forward pass; their class scores on to the window stage."""
+        batch = [(frame, pose, now) for raw, pose, now in batch if (frame := raw.decode()) is not None]
+        if not batch:
+            return  # every frame refused (one line each on /diagnostics)
         if self.segmenter is not None:
             label_images = self.segmenter.segment([frame.image for frame, _, _ in batch])
         else:

@@ -147,3 +147,28 @@ def test_a_pair_is_taken_the_moment_its_second_image_arrives():
         assert taken[-1] == round(t, 3)
     assert taken == [1.0, 1.05, 1.1]
     assert inputs.dropped == 0
+
+
+def test_decode_later_hands_out_undecoded_pairs_that_decode_or_are_refused_when_taken():
+    node = _Node()
+    refused = []
+
+    class Guard(InputGuard):
+        def refuse(self, key, err):
+            refused.append(key)
+
+    inputs = CameraInputs(node, Guard(_Status(), InputBounds(), "map"), ["cam"], "color", sync_slop=0.01,
+                          image_qos="reliable", decode_later=True)
+    node.callbacks["cam/color/camera_info"](camera_info_msg(Intrinsics(50.0, 50.0, 8.0, 6.0, 16, 12)))
+    _depth(node, 1.0)
+    _color(node, 1.0, value=5)
+    (raw,) = inputs.take()
+    assert raw.camera == "cam" and raw.stamp == 1.0
+    assert raw.decode().image[0, 0, 0] == 5
+    # A depth image of an encoding no camera sends: paired all the same, refused only when decoded.
+    node.callbacks["cam/depth/image_raw"](image_msg(np.zeros((12, 16), np.uint8), "mono8", stamp=_stamp(2.0)))
+    _color(node, 2.0)
+    (raw,) = inputs.take()
+    assert refused == []
+    assert raw.decode() is None
+    assert refused == ["cam/depth/image_raw"]
