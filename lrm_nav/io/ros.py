@@ -165,6 +165,10 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
                 rclpy.shutdown()
         except KeyboardInterrupt:  # a second Ctrl-C during clean-up: the process is ending anyway
             pass
+        except Exception as err:  # e.g. a signal shut the context down under the deactivation
+            # The process is ending either way; the base's command timeout stops a chair whose controller
+            # could not zero /cmd_vel. One line, not a traceback.
+            sys.stderr.write(f"clean-up cut short: {type(err).__name__}: {err}\n")
     return code
 
 

@@ -1,5 +1,6 @@
 """A node process that cannot finish its clean-up still ends, with its exit code, so that whoever
-started it (a launcher, the lifecycle manager) can report or restart it."""
+started it (a launcher, the lifecycle manager) can report or restart it; one whose clean-up fails says
+so in one line."""
 
 import subprocess
 import sys
@@ -29,3 +30,31 @@ def test_a_clean_up_that_hangs_ends_the_process_with_its_code():
 def test_a_clean_up_that_finishes_is_not_cut_short():
     proc = subprocess.run([sys.executable, "-c", QUICK_CLEANUP], capture_output=True, text=True, timeout=20)
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+FAILING_DEACTIVATE = """
+import sys
+from rclpy.node import Node
+from rclpy._rclpy_pybind11 import RCLError
+from lrm_nav.io.ros import run_node
+
+class Managed(Node):
+    active = True
+    def __init__(self):
+        super().__init__("failing_deactivate")
+        self.create_timer(0.01, self.interrupt)
+    def interrupt(self):
+        raise KeyboardInterrupt  # Ctrl-C while spinning
+    def trigger_deactivate(self):
+        # What a second signal during clean-up gave dynamic_layer once in the demo.
+        raise RCLError("Could not publish transition: publisher's context is invalid")
+
+sys.exit(run_node(Managed, ["failing_deactivate"]))
+"""
+
+
+def test_a_clean_up_that_fails_is_one_line_and_the_exit_code_stands():
+    proc = subprocess.run([sys.executable, "-c", FAILING_DEACTIVATE], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 0
+    assert "Traceback" not in proc.stderr
+    assert "clean-up cut short: RCLError: Could not publish transition" in proc.stderr
