@@ -16,6 +16,8 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from lrm_nav.dds import PROFILE_VARIABLES, frame_publisher_env
+
 
 def generate_launch_description():
     config = os.path.join(get_package_share_directory("lrm_nav"), "config")
@@ -27,10 +29,8 @@ def generate_launch_description():
         return [os.path.join(config, name)] + shared + ([overrides] if overrides else [])
 
     # A process that publishes camera frames gets a Fast DDS shared-memory segment they fit in
-    # (config/fastdds_camera_frames.xml), unless a profile is set already.
-    profile_variables = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
-    frames_env = {} if any(os.environ.get(v) for v in profile_variables) else \
-        {v: os.path.join(config, "fastdds_camera_frames.xml") for v in profile_variables}
+    # (config/fastdds_camera_frames.xml), unless a profile is set already: as lrm_nav's own launcher.
+    frames_env = {v: p for v, p in frame_publisher_env(os.environ).items() if v in PROFILE_VARIABLES}
 
     args = [
         DeclareLaunchArgument("sim", default_value="true", description="run field_sim in place of the chair"),

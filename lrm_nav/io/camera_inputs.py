@@ -64,7 +64,7 @@ class CameraInputs:
         self._slop = sync_slop
         self._newest: dict[str, dict[str, object]] = {}  # per camera: depth and image queues, newest info
         self.dropped = 0  # depth frames never taken (a newer pair was taken first, or no partner came)
-        self._held: dict[str, CameraFrame] = {}  # per camera: a decoded frame waiting for its pose
+        self._held: dict[str, CameraFrame | RawFrame] = {}  # per camera: a frame waiting for its pose
         # Called after each depth or image message, so that a layer can take a pair the moment it is
         # complete rather than at its next tick.
         self._on_arrival = on_arrival
@@ -118,7 +118,7 @@ class CameraInputs:
                 frames.append(frame)
         return frames
 
-    def hold(self, frame: CameraFrame) -> None:
+    def hold(self, frame: CameraFrame | RawFrame) -> None:
         """Hand ``frame`` out again at the next ``take`` (unless a newer one of its camera comes): its
         pose has not arrived yet, as tf2's message filter holds a message for its transform."""
         self._held[frame.camera] = frame

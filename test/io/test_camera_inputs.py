@@ -41,10 +41,10 @@ def _stamp(seconds):
     return Time(sec=int(seconds), nanosec=int(round((seconds % 1) * 1e9)))
 
 
-def _inputs(node=None, guard=None):
+def _inputs(node=None, guard=None, **options):
     node = node or _Node()
     guard = guard or InputGuard(_Status(), InputBounds(), "map")
-    inputs = CameraInputs(node, guard, ["cam"], "color", sync_slop=0.01, image_qos="reliable")
+    inputs = CameraInputs(node, guard, ["cam"], "color", sync_slop=0.01, image_qos="reliable", **options)
     intrinsics = Intrinsics(fx=50.0, fy=50.0, cx=8.0, cy=6.0, width=16, height=12)
     node.callbacks["cam/color/camera_info"](camera_info_msg(intrinsics))
     return node, inputs
@@ -134,12 +134,8 @@ def test_a_frame_far_newer_than_every_pose_is_dropped_not_held():
 def test_a_pair_is_taken_the_moment_its_second_image_arrives():
     """With ``on_arrival`` a layer takes each pair from the callback that completes it, not at its next
     tick: three frames in a row are each handed out once, in order, and nothing is dropped."""
-    node = _Node()
-    guard = InputGuard(_Status(), InputBounds(), "map")
     taken = []
-    inputs = CameraInputs(node, guard, ["cam"], "color", sync_slop=0.01, image_qos="reliable",
-                          on_arrival=lambda: taken.extend(round(f.stamp, 3) for f in inputs.take()))
-    node.callbacks["cam/color/camera_info"](camera_info_msg(Intrinsics(50.0, 50.0, 8.0, 6.0, 16, 12)))
+    node, inputs = _inputs(on_arrival=lambda: taken.extend(round(f.stamp, 3) for f in inputs.take()))
     for t in (1.0, 1.05, 1.1):
         _depth(node, t)
         assert round(t, 3) not in taken  # its colour image has not come yet
@@ -150,16 +146,13 @@ def test_a_pair_is_taken_the_moment_its_second_image_arrives():
 
 
 def test_decode_later_hands_out_undecoded_pairs_that_decode_or_are_refused_when_taken():
-    node = _Node()
     refused = []
 
     class Guard(InputGuard):
         def refuse(self, key, err):
             refused.append(key)
 
-    inputs = CameraInputs(node, Guard(_Status(), InputBounds(), "map"), ["cam"], "color", sync_slop=0.01,
-                          image_qos="reliable", decode_later=True)
-    node.callbacks["cam/color/camera_info"](camera_info_msg(Intrinsics(50.0, 50.0, 8.0, 6.0, 16, 12)))
+    node, inputs = _inputs(guard=Guard(_Status(), InputBounds(), "map"), decode_later=True)
     _depth(node, 1.0)
     _color(node, 1.0, value=5)
     (raw,) = inputs.take()
