@@ -3,8 +3,9 @@ int8), one and two cameras; the dynamic layer's frame; and the rate terrain_laye
 fed 640 x 480 frames over DDS.
 
 SegFormer-B0 (256 x 320 input) and -B2 (512 x 512) are built from their published architectures
-(SegformerConfig) with random weights, exported through scripts/export_segformer's code: no weights can
-be downloaded here, and the time of a forward pass does not depend on them. Each number is printed beside
+(SegformerConfig) with random weights, exported through scripts/export_segformer's code (its decode head
+folded, and beside it the stock head as the reference): no weights can be downloaded here, and the time
+of a forward pass does not depend on them. Each number is printed beside
 its target and the paper's 15 Hz budget. Run through scripts/bench_layers.
 """
 
@@ -90,7 +91,9 @@ def build_models(name: str, input_size, folder: Path, int8: bool) -> dict:
     (hf / "preprocessor_config.json").write_text(json.dumps({
         "size": {"height": input_size[0], "width": input_size[1]},
         "image_mean": [0.485, 0.456, 0.406], "image_std": [0.229, 0.224, 0.225]}))
-    models = {"torch": hf, "onnxruntime fp32": export_onnx(hf, folder / f"{name}.onnx")}
+    models = {"torch": hf, "onnxruntime fp32": export_onnx(hf, folder / f"{name}.onnx"),
+              # The reference the folded decode head is measured against: the head as Hugging Face writes it.
+              "ort fp32 stock head": export_onnx(hf, folder / f"{name}.stock.onnx", fold_head=False)}
     if int8:
         models["onnxruntime int8"] = quantize_int8(models["onnxruntime fp32"], folder / f"{name}.int8.onnx")
     return models
@@ -122,6 +125,7 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
     regions = scene_labels[(np.arange(h) * 480) // h][:, (np.arange(w) * 640) // w]
     scene_scores = np.random.default_rng(1).normal(0.0, 1.0, (150, h, w)).astype(np.float32)
     scene_scores[regions, np.arange(h)[:, None], np.arange(w)[None, :]] += 8.0
+    forward = {}
     print(f"  {'backend':<24}{'cameras':>8}{'decode':>8}{'preproc':>8}{'segment':>8}{'window':>8}{'total':>8}"
           f"{'rate':>9}   target          (window on the random model's scores)")
     for label, path in models.items():
@@ -133,6 +137,7 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
             pixels = seg.preprocess(images)
             t_pre = median_ms(lambda: seg.preprocess(images), repeats)
             t_seg = median_ms(lambda: seg.model.logits(pixels), repeats)
+            forward[label, cameras] = t_seg
             t_window = median_ms(lambda: [mapper.add_frame(camera, ClassScores(scene_scores), depth, k, pose, 0.0)
                                           for _ in range(cameras)], repeats)
             model_scores = seg.logits(images)
@@ -144,6 +149,10 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
             print(f"  {label + ' (' + seg.runs_on.split(' on ')[-1] + ')':<24}{cameras:>8}{t_decode:>8.1f}"
                   f"{t_pre:>8.1f}{t_seg:>8.1f}{t_window:>8.1f}{total:>8.1f}{rate:>6.1f} Hz   >= {target_hz:g} Hz "
                   f"({verdict})   ({t_random:.1f} ms)")
+    for cameras in (1, 2):
+        folded, stock = forward["onnxruntime fp32", cameras], forward["ort fp32 stock head", cameras]
+        print(f"  forward pass, {cameras} camera(s): folded decode head {folded:.1f} ms, stock head {stock:.1f} ms "
+              f"(x{stock / folded:.2f} faster)")
 
 
 def feed_cameras(cameras: int) -> None:
@@ -284,7 +293,7 @@ def main(argv=None) -> int:
         if not args.no_node:
             print("\nterrain_layer at camera rate:")
             for cameras in (1, 2):
-                for model in (folder / "B0.onnx", folder / "B0.int8.onnx"):
+                for model in (folder / "B0.onnx", folder / "B0.int8.onnx", folder / "B0.stock.onnx"):
                     bench_node_rate(model, cameras, args.node_seconds)
     return 0
 

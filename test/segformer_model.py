@@ -23,6 +23,16 @@ def tiny_segformer(folder, force_class=None, input_size=64, seed=0):
     )
     torch.manual_seed(seed)
     model = SegformerForSemanticSegmentation(config).eval()
+    with torch.no_grad():  # batch-norm statistics as training leaves them (a new model's are the identity)
+        norm = model.decode_head.batch_norm
+        fused = []
+        hook = model.decode_head.linear_fuse.register_forward_hook(lambda m, i, out: fused.append(out))
+        model(pixel_values=torch.randn(4, 3, input_size, input_size))
+        hook.remove()
+        norm.running_mean.copy_(fused[0].mean(dim=(0, 2, 3)))
+        norm.running_var.copy_(fused[0].var(dim=(0, 2, 3)))
+        norm.weight.normal_(1.0, 0.2)
+        norm.bias.normal_(0.0, 0.2)
     if force_class is not None:
         with torch.no_grad():
             model.decode_head.classifier.bias.fill_(-50.0)

@@ -161,6 +161,9 @@ class SegformerSegmenter:
         self.id2label = self.model.id2label
         size, mean, std = self.model.preprocessing
         self.input_size = tuple(input_size) if input_size else tuple(size)
+        if self.backend == "onnxruntime" and self.input_size != tuple(size):
+            raise SegmenterError(f"'{path}' was exported for {size[0]}x{size[1]} input, not "
+                                 f"{self.input_size[0]}x{self.input_size[1]} (export the model again at that size)")
         self._mean = np.asarray(mean, np.float32).reshape(1, 3, 1, 1)
         self._std = np.asarray(std, np.float32).reshape(1, 3, 1, 1)
 
@@ -218,14 +221,30 @@ class SegformerSegmenter:
                 .argmax(dim=1)[0].to(torch.int32).numpy() for i, image in enumerate(images)]
 
 
-def export_onnx(model_dir, out_path, opset: int = 17) -> Path:
-    """A Hugging Face SegFormer folder -> an ONNX file (dynamic batch) and its labels beside it."""
+def export_onnx(model_dir, out_path, opset: int = 17, fold_head: bool = True) -> Path:
+    """A Hugging Face SegFormer folder -> an ONNX file (dynamic batch, the folder's input size) and its labels
+    beside it. ``fold_head``: the decode head folded (``segformer_head``: same logits, a fraction of the
+    work) where the model allows; otherwise, or with False, as Hugging Face writes it."""
     import torch
+
+    from lrm_nav.io.segformer_head import fold_decode_head, foldable
 
     folder = Path(model_dir)
     torch_model = _TorchModel(folder, "cpu")
     size, mean, std = torch_model.preprocessing
     model = torch_model.model
+    sample = torch.zeros((1, 3, *size), dtype=torch.float32)
+    head = "stock"
+    if fold_head:
+        why_not = foldable(model)
+        if why_not:
+            head = f"stock ({why_not})"
+        else:
+            with torch.inference_mode():
+                stages = model.segformer(sample, output_hidden_states=True).hidden_states
+            # This copy of the model is the export's alone: its head is replaced in place.
+            model.decode_head = fold_decode_head(model, [tuple(s.shape[2:]) for s in stages])
+            head = "folded"
 
     class Logits(torch.nn.Module):
         def __init__(self, inner):
@@ -237,14 +256,13 @@ def export_onnx(model_dir, out_path, opset: int = 17) -> Path:
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    sample = torch.zeros((1, 3, *size), dtype=torch.float32)
     torch.onnx.export(Logits(model), (sample,), str(out), input_names=["pixel_values"], output_names=["logits"],
                       dynamic_axes={"pixel_values": {0: "batch"}, "logits": {0: "batch"}}, opset_version=opset,
                       dynamo=False)
     labels_file(out).write_text(json.dumps({
         "id2label": {str(k): v for k, v in sorted(torch_model.id2label.items())},
         "input_size": list(size), "image_mean": list(mean), "image_std": list(std),
-        "source": str(folder), "opset": opset}, indent=1) + "\n")
+        "source": str(folder), "opset": opset, "decode_head": head}, indent=1) + "\n")
     return out
 
 

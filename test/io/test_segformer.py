@@ -67,6 +67,27 @@ def test_the_onnx_export_gives_torchs_classes_and_says_so(exported):
     assert int8.segment(images[:1])[0].shape == (16, 16)
 
 
+def test_the_export_folds_the_decode_head_and_stock_head_is_there_on_request(exported, tmp_path):
+    folder, printed = exported
+    assert "decode head folded" in printed
+    assert json.loads((folder / "model.json").read_text())["decode_head"] == "folded"
+    done = subprocess.run([sys.executable, "-m", "lrm_nav.export_segformer", str(folder / "hf"),
+                           str(tmp_path / "stock.onnx"), "--stock-head"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "decode head stock" in done.stdout and "classes agree on 100.000% of pixels" in done.stdout
+    image = np.random.default_rng(4).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    folded = SegformerSegmenter(folder / "model.onnx", "cpu", "auto").logits([image])
+    stock = SegformerSegmenter(tmp_path / "stock.onnx", "cpu", "auto").logits([image])
+    np.testing.assert_allclose(folded, stock, atol=1e-5)
+
+
+def test_an_onnx_model_runs_at_the_size_it_was_exported_for(exported):
+    folder, _ = exported
+    assert SegformerSegmenter(folder / "model.onnx", "cpu", "auto", input_size=(64, 64)).input_size == (64, 64)
+    with pytest.raises(SegmenterError, match="exported for 64x64 input, not 128x128"):
+        SegformerSegmenter(folder / "model.onnx", "cpu", "auto", input_size=(128, 128))
+
+
 def test_the_layer_from_logit_resolution_agrees_with_the_full_upsample(exported):
     """On simulated frames of the field hospital (the sim's RGB), the terrain window built from classes
     at logit resolution and the one built from full-size classes agree on at least 99% of observed cells."""
