@@ -164,6 +164,7 @@ def _project(depth, rx, ry, rw, tw, rb, tb, min_range, max_range, tan_steep, x_o
     base_link), flat pixel index, and (``tan_steep`` >= 0) whether the surface through the vertical
     neighbours rises steeper than atan(tan_steep). Returns how many were valid."""
     rows, cols = depth.shape
+    tan_sq = tan_steep * tan_steep
     n = 0
     for r in range(rows):
         for c in range(cols):
@@ -185,7 +186,8 @@ def _project(depth, rx, ry, rw, tw, rb, tb, min_range, max_range, tan_steep, x_o
                     dx = rw[0, 0] * ex + rw[0, 1] * ey + rw[0, 2] * ez
                     dy = rw[1, 0] * ex + rw[1, 1] * ey + rw[1, 2] * ez
                     dz = rw[2, 0] * ex + rw[2, 1] * ey + rw[2, 2] * ez
-                    steep = abs(dz) > tan_steep * math.hypot(dx, dy)
+                    # |dz| > tan * hypot(dx, dy), squared: hypot's care for overflow cost half the pass.
+                    steep = dz * dz > tan_sq * (dx * dx + dy * dy)
             steep_out[n] = steep
             n += 1
     return n
