@@ -115,3 +115,17 @@ def test_two_cameras_fill_one_window():
     risk, g = m.window(0, 0, 0.0)
     assert risk[cell(g, 0.0, 3.0)] == 20.0 and risk[cell(g, 0.0, -3.0)] == 5.0
     assert np.isfinite(risk).sum() == 2 * 64
+
+
+def test_class_scores_keep_each_score_pixels_best_and_second_best_class():
+    from lrm_nav.core.layers.terrain import ClassScores
+
+    rng = np.random.default_rng(7)
+    scores = np.round(rng.normal(size=(150, 6, 9)), 1).astype(np.float32)  # rounded: ties happen
+    scores[:, 0, 0] = 0.0  # every class tied
+    scores[[3, 40], 0, 1] = 5.0  # two tied for best
+    out = ClassScores(scores)
+    order = np.argsort(-scores, axis=0, kind="stable")  # ties in class order, as argmax takes them
+    assert np.array_equal(out.classes, order[0]) and np.array_equal(out.runner_up, order[1])
+    assert (out.classes[0, 0], out.runner_up[0, 0]) == (0, 1)  # where all tie: the first two classes
+    assert (out.classes[0, 1], out.runner_up[0, 1]) == (3, 40)
