@@ -22,7 +22,7 @@ def agreement(a: list, b: list) -> float:
     return float(np.mean([np.mean(x == y) for x, y in zip(a, b)]))
 
 
-def sample_images(size, n: int = 2, seed: int = 0) -> list:
+def sample_images(n: int = 2, seed: int = 0) -> list:
     """Camera-sized sample frames: smooth colour fields with edges, closer to a photo than noise."""
     rng = np.random.default_rng(seed)
     h, w = 480, 640
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     except SegmenterError as err:
         print(f"export_segformer: {err}", file=sys.stderr)
         return 1
-    images = sample_images(torch_model.input_size)
+    images = sample_images()
     reference, exported = torch_model.logits(images), onnx_model.logits(images)
     same = agreement(list(reference.argmax(axis=1)), list(exported.argmax(axis=1)))
     head = json.loads(out.with_suffix(".json").read_text())["decode_head"]

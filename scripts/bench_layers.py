@@ -53,6 +53,15 @@ def scene_frame():
     return camera, k, depth, labels
 
 
+def camera_image() -> np.ndarray:
+    """A 640x480 colour frame with regions and edges, as a camera's has (export_segformer's sample). White
+    noise would be the wrong stand-in: the random model gives it a different class almost everywhere (15% of
+    2x2 blocks of score pixels agree, 86% on this frame), which doubled the window step (20 against 10 ms)."""
+    from lrm_nav.export_segformer import sample_images
+
+    return sample_images(n=1)[0]
+
+
 def line(name: str, ms: float, target_ms: float | None = None) -> str:
     met = "" if target_ms is None else f"   target < {target_ms:g} ms ({'met' if ms < target_ms else 'MISSED'})"
     return f"  {name:<52} median {ms:7.2f} ms{met}   15 Hz budget {BUDGET_MS:.1f} ms, x{BUDGET_MS / ms:.1f}"
@@ -106,7 +115,7 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
     from lrm_nav.io.segformer import SegformerSegmenter
 
     camera, k, depth, _ = scene_frame()
-    rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    rgb = camera_image()
     color_msg = image_msg(rgb, "rgb8")
     depth_msg = image_msg(np.nan_to_num(depth * 1000.0).round(), "16UC1")
     stack = load_stack()
@@ -117,9 +126,8 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
     print(f"\nterrain update per frame, SegFormer-{name} {input_size[0]}x{input_size[1]}, 640x480 frames "
           f"({os.cpu_count()} cores):")
     # The window step samples the class scores at every back-projected pixel: cheap where the scores of
-    # neighbouring score pixels agree (a trained model's map: regions), dearer where they do not (a random
-    # model's: contested everywhere). Its time is taken on scene-like scores (the scene's regions) and,
-    # beside it, on the random model's own.
+    # neighbouring score pixels agree (a trained model's map: regions), dearer where they do not. Its time
+    # is taken on scene-like scores (the scene's regions) and, beside it, on the random model's own.
     _, _, _, scene_labels = scene_frame()
     h, w = input_size[0] // 4, input_size[1] // 4
     regions = scene_labels[(np.arange(h) * 480) // h][:, (np.arange(w) * 640) // w]
@@ -127,7 +135,7 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
     scene_scores[regions, np.arange(h)[:, None], np.arange(w)[None, :]] += 8.0
     forward = {}
     print(f"  {'backend':<24}{'cameras':>8}{'decode':>8}{'preproc':>8}{'segment':>8}{'window':>8}{'total':>8}"
-          f"{'rate':>9}   target          (window on the random model's scores)")
+          f"{'rate':>9}   target          (window on the random model's own scores)")
     for label, path in models.items():
         seg = SegformerSegmenter(path, device, "torch" if label == "torch" else "onnxruntime")
         for cameras, target_hz in ((1, 15.0), (2, 10.0)):
@@ -174,7 +182,7 @@ def feed_cameras(cameras: int) -> None:
                  node.create_publisher(Image, f"/{ns}/depth/image_raw", IMAGE_RELIABLE_QOS),
                  node.create_publisher(CameraInfo, f"/{ns}/color/camera_info", IMAGE_RELIABLE_QOS)) for ns in names}
     odom_pub = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
-    rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    rgb = camera_image()
     depth_mm = np.nan_to_num(depth * 1000.0).round()
 
     def feed():
