@@ -2,9 +2,9 @@
 
 Writes OUT.onnx (opset 17 or later, dynamic batch) and OUT.json beside it (the label names and the
 preprocessing the terrain layer needs), then runs both the export and the torch model on a sample image
-and prints how far their logits are apart and on how many pixels their classes agree. The decode head is
-exported folded (``lrm_nav.io.segformer_head``: the same logits for a quarter of its work);
-``--stock-head`` exports it as Hugging Face writes it. ``--int8`` also
+and prints how far their logits are apart and on how many pixels their classes agree. The model is
+rewritten for export (``lrm_nav.io.segformer_export``: the decode head folded, the feed-forwards channels
+first; the same logits for less work); ``--stock`` exports it as Hugging Face writes it. ``--int8`` also
 writes OUT.int8.onnx, dynamically quantised, and prints its class agreement with the fp32 export.
 """
 
@@ -44,8 +44,8 @@ def main(argv=None) -> int:
     parser.add_argument("out", help="the ONNX file to write (OUT.json is written beside it)")
     parser.add_argument("--int8", action="store_true", help="also write OUT.int8.onnx, dynamically quantised")
     parser.add_argument("--opset", type=int, default=17, help="ONNX opset, 17 or later (default 17)")
-    parser.add_argument("--stock-head", action="store_true", help="export the decode head unfolded, as Hugging "
-                        "Face writes it (the reference bench_layers times the folded one against)")
+    parser.add_argument("--stock", action="store_true", help="export the model as Hugging Face writes it, not "
+                        "rewritten (the reference bench_layers times the rewritten one against)")
     args = parser.parse_args(argv)
     if args.opset < 17:
         parser.error("--opset must be 17 or later")
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         parser.error("OUT must end in .onnx")
     try:
         torch_model = SegformerSegmenter(args.model_dir, "cpu", "torch")
-        export_onnx(args.model_dir, out, args.opset, fold_head=not args.stock_head)
+        export_onnx(args.model_dir, out, args.opset, rewrite=not args.stock)
         onnx_model = SegformerSegmenter(out, "cpu", "onnxruntime")
     except SegmenterError as err:
         print(f"export_segformer: {err}", file=sys.stderr)
@@ -62,10 +62,10 @@ def main(argv=None) -> int:
     images = sample_images()
     reference, exported = torch_model.logits(images), onnx_model.logits(images)
     same = agreement(list(reference.argmax(axis=1)), list(exported.argmax(axis=1)))
-    head = json.loads(out.with_suffix(".json").read_text())["decode_head"]
+    graph = json.loads(out.with_suffix(".json").read_text())["graph"]
     print(f"export_segformer: wrote {out} and {out.with_suffix('.json')} ({len(onnx_model.id2label)} classes, input "
-          f"{onnx_model.input_size[0]}x{onnx_model.input_size[1]}, opset {args.opset}, dynamic batch, decode head "
-          f"{head})")
+          f"{onnx_model.input_size[0]}x{onnx_model.input_size[1]}, opset {args.opset}, dynamic batch, graph "
+          f"{graph})")
     print(f"  against torch on {len(images)} sample frames: max |logit difference| "
           f"{float(np.abs(reference - exported).max()):.2e}, classes agree on {100 * same:.3f}% of pixels")
     if same < 0.999:

@@ -3,8 +3,8 @@ int8), one and two cameras; the dynamic layer's frame; and the rate terrain_laye
 fed 640 x 480 frames over DDS.
 
 SegFormer-B0 (256 x 320 input) and -B2 (512 x 512) are built from their published architectures
-(SegformerConfig) with random weights, exported through scripts/export_segformer's code (its decode head
-folded, and beside it the stock head as the reference): no weights can be downloaded here, and the time
+(SegformerConfig) with random weights, exported through scripts/export_segformer's code (rewritten, and
+beside it the stock graph as the reference): no weights can be downloaded here, and the time
 of a forward pass does not depend on them. Each number is printed beside
 its target and the paper's 15 Hz budget. Run through scripts/bench_layers.
 """
@@ -101,8 +101,8 @@ def build_models(name: str, input_size, folder: Path, int8: bool) -> dict:
         "size": {"height": input_size[0], "width": input_size[1]},
         "image_mean": [0.485, 0.456, 0.406], "image_std": [0.229, 0.224, 0.225]}))
     models = {"torch": hf, "onnxruntime fp32": export_onnx(hf, folder / f"{name}.onnx"),
-              # The reference the folded decode head is measured against: the head as Hugging Face writes it.
-              "ort fp32 stock head": export_onnx(hf, folder / f"{name}.stock.onnx", fold_head=False)}
+              # The reference the rewritten export is measured against: the model as Hugging Face writes it.
+              "ort fp32 stock graph": export_onnx(hf, folder / f"{name}.stock.onnx", rewrite=False)}
     if int8:
         models["onnxruntime int8"] = quantize_int8(models["onnxruntime fp32"], folder / f"{name}.int8.onnx")
     return models
@@ -158,9 +158,9 @@ def bench_terrain_update(name: str, input_size, repeats: int, device: str, folde
                   f"{t_pre:>8.1f}{t_seg:>8.1f}{t_window:>8.1f}{total:>8.1f}{rate:>6.1f} Hz   >= {target_hz:g} Hz "
                   f"({verdict})   ({t_random:.1f} ms)")
     for cameras in (1, 2):
-        folded, stock = forward["onnxruntime fp32", cameras], forward["ort fp32 stock head", cameras]
-        print(f"  forward pass, {cameras} camera(s): folded decode head {folded:.1f} ms, stock head {stock:.1f} ms "
-              f"(x{stock / folded:.2f} faster)")
+        rewritten, stock = forward["onnxruntime fp32", cameras], forward["ort fp32 stock graph", cameras]
+        print(f"  forward pass, {cameras} camera(s): rewritten export {rewritten:.1f} ms, stock graph {stock:.1f} ms "
+              f"(x{stock / rewritten:.2f} faster)")
 
 
 def feed_cameras(cameras: int) -> None:

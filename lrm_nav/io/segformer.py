@@ -221,30 +221,31 @@ class SegformerSegmenter:
                 .argmax(dim=1)[0].to(torch.int32).numpy() for i, image in enumerate(images)]
 
 
-def export_onnx(model_dir, out_path, opset: int = 17, fold_head: bool = True) -> Path:
+def export_onnx(model_dir, out_path, opset: int = 17, rewrite: bool = True) -> Path:
     """A Hugging Face SegFormer folder -> an ONNX file (dynamic batch, the folder's input size) and its labels
-    beside it. ``fold_head``: the decode head folded (``segformer_head``: same logits, a fraction of the
-    work) where the model allows; otherwise, or with False, as Hugging Face writes it."""
+    beside it. ``rewrite``: the model rewritten for export (``segformer_export``: the decode head folded, the
+    feed-forwards channels first; the same logits for less work) where it allows; otherwise, or with False,
+    as Hugging Face writes it."""
     import torch
 
-    from lrm_nav.io.segformer_head import fold_decode_head, foldable
+    from lrm_nav.io.segformer_export import rewritable, rewrite_for_export
 
     folder = Path(model_dir)
     torch_model = _TorchModel(folder, "cpu")
     size, mean, std = torch_model.preprocessing
     model = torch_model.model
     sample = torch.zeros((1, 3, *size), dtype=torch.float32)
-    head = "stock"
-    if fold_head:
-        why_not = foldable(model)
+    graph = "stock"
+    if rewrite:
+        why_not = rewritable(model)
         if why_not:
-            head = f"stock ({why_not})"
+            graph = f"stock ({why_not})"
         else:
             with torch.inference_mode():
                 stages = model.segformer(sample, output_hidden_states=True).hidden_states
-            # This copy of the model is the export's alone: its head is replaced in place.
-            model.decode_head = fold_decode_head(model, [tuple(s.shape[2:]) for s in stages])
-            head = "folded"
+            # This copy of the model is the export's alone: it is rewritten in place.
+            rewrite_for_export(model, [tuple(s.shape[2:]) for s in stages])
+            graph = "rewritten (decode head folded, feed-forwards channels first)"
 
     class Logits(torch.nn.Module):
         def __init__(self, inner):
@@ -262,7 +263,7 @@ def export_onnx(model_dir, out_path, opset: int = 17, fold_head: bool = True) ->
     labels_file(out).write_text(json.dumps({
         "id2label": {str(k): v for k, v in sorted(torch_model.id2label.items())},
         "input_size": list(size), "image_mean": list(mean), "image_std": list(std),
-        "source": str(folder), "opset": opset, "decode_head": head}, indent=1) + "\n")
+        "source": str(folder), "opset": opset, "graph": graph}, indent=1) + "\n")
     return out
 
 

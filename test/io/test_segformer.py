@@ -67,18 +67,19 @@ def test_the_onnx_export_gives_torchs_classes_and_says_so(exported):
     assert int8.segment(images[:1])[0].shape == (16, 16)
 
 
-def test_the_export_folds_the_decode_head_and_stock_head_is_there_on_request(exported, tmp_path):
+def test_the_export_is_rewritten_and_the_stock_graph_is_there_on_request(exported, tmp_path):
     folder, printed = exported
-    assert "decode head folded" in printed
-    assert json.loads((folder / "model.json").read_text())["decode_head"] == "folded"
+    rewritten = "rewritten (decode head folded, feed-forwards channels first)"
+    assert f"graph {rewritten}" in printed
+    assert json.loads((folder / "model.json").read_text())["graph"] == rewritten
     done = subprocess.run([sys.executable, "-m", "lrm_nav.export_segformer", str(folder / "hf"),
-                           str(tmp_path / "stock.onnx"), "--stock-head"], capture_output=True, text=True, timeout=300)
+                           str(tmp_path / "stock.onnx"), "--stock"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "decode head stock" in done.stdout and "classes agree on 100.000% of pixels" in done.stdout
+    assert "graph stock)" in done.stdout and "classes agree on 100.000% of pixels" in done.stdout
     image = np.random.default_rng(4).integers(0, 256, (48, 64, 3), dtype=np.uint8)
-    folded = SegformerSegmenter(folder / "model.onnx", "cpu", "auto").logits([image])
+    ours = SegformerSegmenter(folder / "model.onnx", "cpu", "auto").logits([image])
     stock = SegformerSegmenter(tmp_path / "stock.onnx", "cpu", "auto").logits([image])
-    np.testing.assert_allclose(folded, stock, atol=1e-5)
+    np.testing.assert_allclose(ours, stock, atol=1e-5)
 
 
 def test_an_onnx_model_runs_at_the_size_it_was_exported_for(exported):

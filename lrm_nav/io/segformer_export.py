@@ -1,18 +1,24 @@
-"""SegFormer's all-MLP decode head, refactored for export: the same logits for a quarter of the work.
+"""SegFormer rewritten for export: the same logits for less work, in two places.
 
-The stock head projects each encoder stage to D channels, upsamples the four to a quarter of the input
-size, concatenates them (4D channels) and fuses them with a 1x1 convolution to D, then batch norm, ReLU
-and the classifier. Projection, fuse and batch norm are all linear per pixel and bilinear upsampling is
-linear per channel with weights that sum to one, so they commute: each stage's projection, its slice of
-the fuse and the batch norm fold into one 1x1 convolution applied at the stage's own resolution, and the
-upsampled stages are summed instead of concatenated. The 4D -> D fuse at the quarter resolution goes
-away: for B0 at 256 x 320 the head's 1.6 GMAC an image become 0.4 (half of it the classifier). The
-upsampling is two small matrix products (ONNX Runtime's Resize took longer than they do on the CPU):
-along the width per stage, then along the height for all stages at once, which also sums them; the
-matrices fix the input size the export runs at. ReLU and the classifier stay as they were.
+**The decode head, folded.** The stock head projects each encoder stage to D channels, upsamples the four
+to a quarter of the input size, concatenates them (4D channels) and fuses them with a 1x1 convolution to
+D, then batch norm, ReLU and the classifier. Projection, fuse and batch norm are all linear per pixel and
+bilinear upsampling is linear per channel with weights that sum to one, so they commute: each stage's
+projection, its slice of the fuse and the batch norm fold into one 1x1 convolution applied at the
+stage's own resolution, and the upsampled stages are summed instead of concatenated. For B0 at 256 x 320
+the head's 1.6 GMAC an image become 0.4 (half of it the classifier). The upsampling is two small matrix
+products (ONNX Runtime's Resize took longer than they do on the CPU): along the width per stage, then
+along the height for all stages at once, which also sums them; the matrices fix the input size the
+export runs at. ReLU and the classifier stay as they were.
 
-Exact up to float rounding (the fold is computed in float64); ``scripts/export_segformer`` checks the
-export against the stock torch model on every run.
+**The Mix-FFN, channels first.** Each block's feed-forward (fc1, a 3x3 depthwise convolution, GELU, fc2)
+runs on a (batch, tokens, channels) sequence and turns its 4x-wide hidden state into an image and back
+around the convolution. Here fc1 and fc2 are 1x1 convolutions, so the whole feed-forward runs on the
+image and only its C-channel input and output change layout (a quarter of the data moved, and ONNX
+Runtime keeps the convolutions in its blocked layout): about a tenth of B0's forward pass on this CPU.
+
+Both exact up to float rounding (the fold is computed in float64); ``scripts/export_segformer`` checks
+the export against the stock torch model on every run.
 """
 
 from __future__ import annotations
@@ -36,15 +42,62 @@ def interpolation_matrix(n_in: int, n_out: int) -> np.ndarray:
     return matrix
 
 
-def foldable(model) -> str | None:
-    """None when ``model``'s decode head can be folded, else why not."""
+def rewritable(model) -> str | None:
+    """None when ``model`` can be rewritten for export, else why not."""
     if model.training:
         return "the model is in training mode (batch norm would use batch statistics)"
     if getattr(model.config, "reshape_last_stage", True) is False:
         return "reshape_last_stage is off (the last stage is a sequence, not a map)"
     if len(model.decode_head.linear_projections) < 2:
         return "the encoder has a single stage (nothing to upsample)"
+    if not all(_is_mix_ffn(layer.mlp) for layer in _layers(model)):
+        return "a block's feed-forward is not fc1, depthwise convolution, activation, fc2"
     return None
+
+
+def rewrite_for_export(model, stage_sizes):
+    """``model`` (eval mode, ``rewritable``) with its decode head folded and every Mix-FFN channels first,
+    in place; ``stage_sizes``: the encoder stages' (height, width) at the input size it will run at."""
+    for layer in _layers(model):
+        layer.mlp = ChannelsFirstMixFFN(layer.mlp)
+    model.decode_head = fold_decode_head(model, stage_sizes)
+    return model
+
+
+def _layers(model):
+    return [m for m in model.segformer.modules() if hasattr(m, "mlp") and hasattr(m, "layernorm_after")]
+
+
+def _is_mix_ffn(mlp) -> bool:
+    conv = getattr(getattr(mlp, "dwconv", None), "dwconv", None)
+    return (isinstance(getattr(mlp, "fc1", None), nn.Linear) and isinstance(getattr(mlp, "fc2", None), nn.Linear)
+            and isinstance(conv, nn.Conv2d) and conv.groups == conv.in_channels == mlp.fc1.out_features
+            and hasattr(mlp, "activation_fn"))
+
+
+class ChannelsFirstMixFFN(nn.Module):
+    """A block's Mix-FFN on the image: fc1 and fc2 as 1x1 convolutions around the same depthwise
+    convolution and activation (dropout is the identity at inference)."""
+
+    def __init__(self, mlp):
+        super().__init__()
+        self.fc1, self.fc2 = _as_conv(mlp.fc1), _as_conv(mlp.fc2)
+        self.dwconv = mlp.dwconv.dwconv
+        self.activation = mlp.activation_fn
+
+    def forward(self, hidden_states, height, width):
+        batch, _, channels = hidden_states.shape
+        image = hidden_states.transpose(1, 2).reshape(batch, channels, height, width)
+        image = self.fc2(self.activation(self.dwconv(self.fc1(image))))
+        return image.flatten(2).transpose(1, 2)
+
+
+def _as_conv(linear: nn.Linear) -> nn.Conv2d:
+    conv = nn.Conv2d(linear.in_features, linear.out_features, 1, bias=linear.bias is not None)
+    conv.weight.data = linear.weight.detach()[:, :, None, None].clone()
+    if linear.bias is not None:
+        conv.bias.data = linear.bias.detach().clone()
+    return conv
 
 
 def fold_decode_head(model, stage_sizes):
