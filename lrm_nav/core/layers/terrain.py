@@ -170,20 +170,38 @@ def _best_two(scores, best, second):
 
 
 @jit
+def _source_along(n_image, n_scores):
+    """Per image row (or column): the two score rows around it and the weight of the second, as
+    ``interpolate(mode="bilinear", align_corners=False)`` places them."""
+    low, high = np.empty(n_image, np.int64), np.empty(n_image, np.int64)
+    frac = np.empty(n_image, np.float64)
+    scale = n_scores / n_image
+    for i in range(n_image):
+        source = max((i + 0.5) * scale - 0.5, 0.0)
+        low[i] = min(int(source), n_scores - 1)
+        high[i] = min(low[i] + 1, n_scores - 1)
+        frac[i] = source - low[i]
+    return low, high, frac
+
+
+@jit
 def _classes_at(scores, classes, runner_up, pixels, h, w, out):
     _, lh, lw = scores.shape
-    sy_scale, sx_scale = lh / h, lw / w
+    # Where each row and column falls among the scores, once per image axis rather than per pixel, and
+    # the row of a flat index by a multiply ((p + 0.5) / w is never within 1/(2w) of an integer), not an
+    # integer division: 4.2 -> 2.4 ms for a frame's 230 000 pixels.
+    row_low, row_high, row_frac = _source_along(h, lh)
+    col_low, col_high, col_frac = _source_along(w, lw)
+    inv_w = 1.0 / w
     for i in range(pixels.size):
-        row, col = pixels[i] // w, pixels[i] % w
-        sy = max((row + 0.5) * sy_scale - 0.5, 0.0)
-        sx = max((col + 0.5) * sx_scale - 0.5, 0.0)
-        y0, x0 = min(int(sy), lh - 1), min(int(sx), lw - 1)
-        y1, x1 = min(y0 + 1, lh - 1), min(x0 + 1, lw - 1)
-        fy, fx = sy - y0, sx - x0
+        row = int((pixels[i] + 0.5) * inv_w)
+        col = pixels[i] - row * w
+        y0, y1, x0, x1 = row_low[row], row_high[row], col_low[col], col_high[col]
         c = classes[y0, x0]
         if classes[y0, x1] == c and classes[y1, x0] == c and classes[y1, x1] == c:
             out[i] = c
             continue
+        fy, fx = row_frac[row], col_frac[col]
         w00, w01 = (1.0 - fy) * (1.0 - fx), (1.0 - fy) * fx
         w10, w11 = fy * (1.0 - fx), fy * fx
         # Between score pixels that disagree, the blended argmax is (all but always) the best or second
