@@ -89,7 +89,9 @@ def test_recorded_field_bag_through_layers_fusion_and_controller(ros, launch):
     for proc, started in nodes:
         assert wait_for(lambda: started in proc.log(), 60.0), proc.log()
     time.sleep(2.0)
-    replay = launch("bag_replay", params={"bag": str(FIELD_BAG), "rate": 1.0})
+    # In a loop: the bag's goals are in its first two seconds, and on a loaded machine the controller can
+    # take longer than that to discover a publisher that has just started (CI once lost all three).
+    replay = launch("bag_replay", params={"bag": str(FIELD_BAG), "rate": 1.0, "loop": True})
     assert wait_for(lambda: len(fused) > 10 and len(terrain) > 5 and len(dynamic) > 5, 40.0), replay.log()
     # Terrain: the costs of what the sim's cameras see (road 5, path 5, earth 40, grass 20, dirt track 35,
     # rock 65, tent and person 100), unknown elsewhere.
