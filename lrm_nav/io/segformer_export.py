@@ -27,14 +27,13 @@ import numpy as np
 import torch
 from torch import nn
 
+from lrm_nav.core.layers.terrain import bilinear_sources
+
 
 def interpolation_matrix(n_in: int, n_out: int) -> np.ndarray:
     """(n_out, n_in): ``torch.nn.functional.interpolate(mode="bilinear", align_corners=False)`` along one
-    axis, as a matrix (half-pixel centres, the source index clamped at the edges)."""
-    source = np.maximum((np.arange(n_out) + 0.5) * (n_in / n_out) - 0.5, 0.0)
-    low = np.floor(source).astype(np.int64)
-    high = np.minimum(low + 1, n_in - 1)
-    frac = source - low
+    axis, as a matrix (the terrain layer's ``bilinear_sources``, which samples the same upsample)."""
+    low, high, frac = bilinear_sources(n_out, n_in)
     matrix = np.zeros((n_out, n_in))
     rows = np.arange(n_out)
     np.add.at(matrix, (rows, low), 1.0 - frac)

@@ -170,16 +170,17 @@ def _best_two(scores, best, second):
 
 
 @jit
-def _source_along(n_image, n_scores):
-    """Per image row (or column): the two score rows around it and the weight of the second, as
-    ``interpolate(mode="bilinear", align_corners=False)`` places them."""
-    low, high = np.empty(n_image, np.int64), np.empty(n_image, np.int64)
-    frac = np.empty(n_image, np.float64)
-    scale = n_scores / n_image
-    for i in range(n_image):
+def bilinear_sources(n_out, n_in):
+    """Per output row (or column) of a bilinear resize from ``n_in`` to ``n_out``: the two input rows it
+    blends and the weight of the second, as ``interpolate(mode="bilinear", align_corners=False)`` places
+    them (half-pixel centres, clamped at the edges)."""
+    low, high = np.empty(n_out, np.int64), np.empty(n_out, np.int64)
+    frac = np.empty(n_out, np.float64)
+    scale = n_in / n_out
+    for i in range(n_out):
         source = max((i + 0.5) * scale - 0.5, 0.0)
-        low[i] = min(int(source), n_scores - 1)
-        high[i] = min(low[i] + 1, n_scores - 1)
+        low[i] = min(int(source), n_in - 1)
+        high[i] = min(low[i] + 1, n_in - 1)
         frac[i] = source - low[i]
     return low, high, frac
 
@@ -190,8 +191,8 @@ def _classes_at(scores, classes, runner_up, pixels, h, w, out):
     # Where each row and column falls among the scores, once per image axis rather than per pixel, and
     # the row of a flat index by a multiply ((p + 0.5) / w is never within 1/(2w) of an integer), not an
     # integer division: 4.2 -> 2.4 ms for a frame's 230 000 pixels.
-    row_low, row_high, row_frac = _source_along(h, lh)
-    col_low, col_high, col_frac = _source_along(w, lw)
+    row_low, row_high, row_frac = bilinear_sources(h, lh)
+    col_low, col_high, col_frac = bilinear_sources(w, lw)
     inv_w = 1.0 / w
     for i in range(pixels.size):
         row = int((pixels[i] + 0.5) * inv_w)
