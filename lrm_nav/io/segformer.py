@@ -234,17 +234,13 @@ def export_onnx(model_dir, out_path, opset: int = 17, rewrite: bool = True) -> P
     torch_model = _TorchModel(folder, "cpu")
     size, mean, std = torch_model.preprocessing
     model = torch_model.model
-    sample = torch.zeros((1, 3, *size), dtype=torch.float32)
     graph = "stock"
     if rewrite:
         why_not = rewritable(model)
         if why_not:
             graph = f"stock ({why_not})"
         else:
-            with torch.inference_mode():
-                stages = model.segformer(sample, output_hidden_states=True).hidden_states
-            # This copy of the model is the export's alone: it is rewritten in place.
-            rewrite_for_export(model, [tuple(s.shape[2:]) for s in stages])
+            rewrite_for_export(model, size)  # this copy of the model is the export's alone: rewritten in place
             graph = "rewritten (decode head folded, feed-forwards channels first)"
 
     class Logits(torch.nn.Module):
@@ -257,6 +253,7 @@ def export_onnx(model_dir, out_path, opset: int = 17, rewrite: bool = True) -> P
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
+    sample = torch.zeros((1, 3, *size), dtype=torch.float32)
     torch.onnx.export(Logits(model), (sample,), str(out), input_names=["pixel_values"], output_names=["logits"],
                       dynamic_axes={"pixel_values": {0: "batch"}, "logits": {0: "batch"}}, opset_version=opset,
                       dynamo=False)

@@ -54,12 +54,20 @@ def rewritable(model) -> str | None:
     return None
 
 
-def rewrite_for_export(model, stage_sizes):
-    """``model`` (eval mode, ``rewritable``) with its decode head folded and every Mix-FFN channels first,
-    in place; ``stage_sizes``: the encoder stages' (height, width) at the input size it will run at."""
+def stage_sizes(model, input_size) -> list:
+    """The encoder stages' (height, width), finest first, for input images of ``input_size`` (h, w)."""
+    with torch.inference_mode():
+        stages = model.segformer(torch.zeros((1, 3, *input_size)), output_hidden_states=True).hidden_states
+    return [tuple(stage.shape[2:]) for stage in stages]
+
+
+def rewrite_for_export(model, input_size):
+    """``model`` (eval mode, ``rewritable``) with its decode head folded for ``input_size`` (h, w) and every
+    Mix-FFN channels first, in place."""
+    sizes = stage_sizes(model, input_size)
     for layer in _layers(model):
         layer.mlp = ChannelsFirstMixFFN(layer.mlp)
-    model.decode_head = fold_decode_head(model, stage_sizes)
+    model.decode_head = fold_decode_head(model, sizes)
     return model
 
 

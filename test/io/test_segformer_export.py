@@ -8,7 +8,7 @@ import torch.nn.functional as F
 from segformer_model import tiny_segformer
 
 from lrm_nav.io.segformer_export import (ChannelsFirstMixFFN, fold_decode_head, interpolation_matrix, rewritable,
-                                         rewrite_for_export)
+                                         rewrite_for_export, stage_sizes)
 
 
 @pytest.mark.parametrize("n_in, n_out", [(2, 16), (8, 64), (10, 80), (5, 5), (7, 30), (3, 4)])
@@ -26,19 +26,14 @@ def _model(tmp_path, seed=2):
     return SegformerForSemanticSegmentation.from_pretrained(str(tiny_segformer(tmp_path / "m", seed=seed))).eval()
 
 
-def _stages(model, pixels):
-    with torch.inference_mode():
-        return model.segformer(pixels, output_hidden_states=True).hidden_states
-
-
 @pytest.mark.parametrize("size", [(64, 64), (48, 80)])
 def test_the_folded_head_gives_the_stock_logits(tmp_path, size):
     model = _model(tmp_path)
     pixels = torch.randn(3, 3, *size)
-    stages = _stages(model, pixels)
     with torch.inference_mode():
+        stages = model.segformer(pixels, output_hidden_states=True).hidden_states
         stock = model.decode_head(stages)
-        folded = fold_decode_head(model, [tuple(s.shape[2:]) for s in stages])(stages)
+        folded = fold_decode_head(model, stage_sizes(model, size))(stages)
     assert folded.shape == stock.shape == (3, 150, size[0] // 4, size[1] // 4)
     torch.testing.assert_close(folded, stock, atol=1e-5, rtol=1e-5)
     assert torch.equal(folded.argmax(1), stock.argmax(1))
@@ -57,7 +52,7 @@ def test_the_rewritten_model_gives_the_stock_logits(tmp_path):
     model, stock_model = _model(tmp_path), _model(tmp_path)
     pixels = torch.randn(2, 3, 64, 64)
     assert rewritable(model) is None
-    rewrite_for_export(model, [tuple(s.shape[2:]) for s in _stages(model, pixels)])
+    rewrite_for_export(model, (64, 64))
     assert sum(isinstance(m, ChannelsFirstMixFFN) for m in model.modules()) == 4  # one per block
     with torch.inference_mode():
         torch.testing.assert_close(model(pixel_values=pixels).logits, stock_model(pixel_values=pixels).logits,
