@@ -154,6 +154,7 @@ def _best_two(scores, best, second):
     planes = scores.reshape(n_classes, n)
     top = planes[0].copy()
     runner = np.full(n, -np.inf, dtype=np.float32)
+    # Flat working arrays, copied out once: writing through 1-D views of best and second ran 25% slower.
     top_class = np.zeros(n, np.int32)
     runner_class = np.zeros(n, np.int32)
     for k in range(1, n_classes):
