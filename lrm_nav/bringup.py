@@ -135,6 +135,9 @@ class MissionRunner:
                                                             result.recoveries[-1] != status["reason"]):
                         result.recoveries.append(status["reason"])
                         on_progress(f"mission {name}: goal {i + 1}/{len(goals)}: {status['reason']}")
+                if seen > 1:  # looked through: only the newest is needed from here on (a bound on a long goal)
+                    del self.status[:seen - 1]
+                    seen = 1
                 if now > deadline:
                     last = self.status[-1]["reason"] if self.status else "no status from the controller"
                     result.reason = f"timed out after {mission.get('timeout')} s (last status: {last})"
@@ -254,10 +257,18 @@ class Chaos:
 
 
 def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, chaos: bool = False,
-        chaos_seed: int = 0, outages: list | None = None) -> tuple[int, list]:
+        chaos_seed: int = 0, outages: list | None = None, plan=None, watcher_factory=None,
+        chaos_period=(8.0, 15.0)) -> tuple[int, list]:
     """Start the graph, bring it up in order, run the missions (if any) while watching it, stop; returns
-    (exit code, mission results). ``chaos``: kill a random layer node every few seconds meanwhile.
-    ``outages``, when given, receives the lifecycle manager's outages (lifecycle_manager.Outage)."""
+    (exit code, mission results). ``chaos``: kill a random layer node every ``chaos_period`` (min, max)
+    seconds meanwhile.
+    ``outages``, when given, receives the lifecycle manager's outages (lifecycle_manager.Outage).
+
+    ``plan`` (the soak run) replaces the spec's mission list: ``plan.next(pose)`` gives the next mission as
+    (name, {goals, timeout}) or None when it is over, ``plan.done(result)`` takes each result; missions go
+    on after a failed one, and results are left to the plan (none kept here, so a long run holds none).
+    ``watcher_factory(node, manager)``, once the graph is up, returns something to ``close()`` at the end
+    (the soak's sampler)."""
     from lrm_nav.io.spin import BackgroundNode
     from lrm_nav.lifecycle_manager import LifecycleManager
 
@@ -280,7 +291,7 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, cha
     previous = signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     results, code = [], 0
-    harness = manager = monkey = None
+    harness = manager = monkey = watcher = None
     try:
         bringup.start()
         harness = BackgroundNode("lrm_bringup")
@@ -289,34 +300,49 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, cha
         manager = LifecycleManager(harness, bringup.procs, say)
         names = spec.get("missions") or []
         if not manager.bring_up():
-            names, code = [], 1
+            names, code, plan = [], 1, None
         else:
             manager.start_watching()
             if chaos:
-                monkey = Chaos(manager, seed=chaos_seed, say=say)
+                monkey = Chaos(manager, period=chaos_period, seed=chaos_seed, say=say)
                 monkey.start()
+        if code == 0 and watcher_factory is not None:
+            watcher = watcher_factory(harness.node, manager)
         failed = lambda: manager.failed is not None  # noqa: E731
-        if not names and not failed():
+        if not names and plan is None and not failed():
             while not stop["now"] and not failed():
                 time.sleep(0.2)
-        for name in names:
-            if stop["now"] or failed():
-                break
+
+        def one_mission(name):
             if recorder:
                 recorder.begin(name)
             result = runner.run(name, lambda: stop["now"] or failed())
             if recorder:
                 recorder.end(result)
-            results.append(result)
             say(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
                 f"{result.ended - result.started:.1f} s")
-            if not result.reached:
+            return result
+
+        while plan is not None and not stop["now"] and not failed():
+            drawn = plan.next(runner.pose)
+            if drawn is None:
+                break
+            name, runner.missions[name] = drawn
+            plan.done(one_mission(name))
+            del runner.missions[name]
+        for name in names if plan is None else ():
+            if stop["now"] or failed():
+                break
+            results.append(one_mission(name))
+            if not results[-1].reached:
                 code = 1
                 break
         if failed():
             print(f"bringup: {manager.failed}", file=sys.stderr, flush=True)
             code = 1
     finally:
+        if watcher is not None:
+            watcher.close()
         if monkey is not None:
             monkey.stop()
         if manager is not None:

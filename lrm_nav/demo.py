@@ -48,6 +48,74 @@ def bringup_spec(world, files: WorldFiles, method: str, missions, resolution: fl
     }
 
 
+SOAK_START = "triage"
+RECORD_LIMIT_MB = 1000.0  # the demo's bag: about 7 minutes of the demo (issue 26's bounded disk)
+
+
+def prepare(args, folder: str):
+    """The world of ``args`` written under <out>/<folder>, its bringup file; (out, world, spec_path, site)."""
+    out = Path(args.out) / folder
+    out.mkdir(parents=True, exist_ok=True)
+    world = generate_world(args.seed, args.rho, load_layout())
+    files = write_world(world, out / "world")
+    resolution = load_stack().fusion.fusion.window.resolution
+    missions = [] if args.soak is not None else args.missions
+    spec = bringup_spec(world, files, args.method, missions, resolution=resolution)
+    if args.soak is not None:
+        spec["nodes"][0]["params"]["start"] = SOAK_START  # where the soak's first mission begins
+    spec_path = out / "bringup.yaml"
+    spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    site = GridGeometry.covering(*site_extent(world, resolution), resolution)
+    return out, world, spec_path, site
+
+
+def soak(args) -> int:
+    """``--soak MINUTES``: missions without end, sampled, then soak.json/.md/.png (lrm_nav.soak)."""
+    from lrm_nav.bringup import run
+    from lrm_nav.recorder import MissionRecorder
+    from lrm_nav.soak import SoakPlan, SoakSampler, soak_report, write_soak
+
+    out, world, spec_path, site = prepare(args, "soak")
+    recording = out / "recording"
+    shutil.rmtree(recording, ignore_errors=True)
+    recording.mkdir()
+    cameras = load_stack().terrain.camera.rig.cameras
+    held = {}
+
+    def recorder(node):
+        held["recorder"] = MissionRecorder(node, site, world.wall_boxes(), recording / "soak", cameras,
+                                           bag_limit_mb=args.record_limit_mb, rotate=True, pictures=False)
+        held["plan"].recorder = held["recorder"]
+        return held["recorder"]
+
+    def sampler(node, manager):
+        held["sampler"] = SoakSampler(node, manager, held["plan"])
+        return held["sampler"]
+
+    held["plan"] = plan = SoakPlan(world, args.soak, args.seed, SOAK_START)
+    print(f"soak: {args.soak:g} min, field hospital seed {args.seed}, rho {args.rho}, {args.method}"
+          f"{', chaos' if args.chaos else ''}", flush=True)
+    outages: list = []
+    code, _ = run(spec_path, log_dir=out / "logs", quiet=args.quiet, recorder_factory=recorder, chaos=args.chaos,
+                  chaos_seed=args.seed, outages=outages, plan=plan, watcher_factory=sampler, chaos_period=(30.0, 90.0))
+    rec = held.get("recorder")
+    if rec is not None:
+        rec.close()
+    sampler_ = held.get("sampler")
+    restarts = dict(sampler_.manager.restart_count) if sampler_ else {}
+    report = soak_report(plan, sampler_, rec.contacts_by if rec else (0, 0, 0), out / "logs", recording, restarts,
+                         outages)
+    checked = write_soak(out, report, args.chaos)
+    print((out / "soak.md").read_text())
+    print(f"soak: {len(plan.missions)} mission(s) in {report['ran_s'] / 60:.1f} min; wrote {out / 'soak.md'}, "
+          f"{out / 'soak.json'}, {out / 'soak.png'}", flush=True)
+    bad = [n for n, m in checked["memory"].items() if not m["ok"]] + \
+          [t for t, r in checked["rates"].items() if not r["ok"]]
+    if bad:
+        print(f"soak: off target: {', '.join(bad)}", flush=True)
+    return code
+
+
 def main(argv=None) -> int:
     from lrm_nav.bringup import run
     from lrm_nav.recorder import MissionRecorder
@@ -60,29 +128,31 @@ def main(argv=None) -> int:
     parser.add_argument("--missions", nargs="+", default=["intake", "transfer", "egress"])
     parser.add_argument("--quiet", action="store_true", help="do not stream the nodes' logs")
     parser.add_argument("--chaos", action="store_true",
-                        help="kill and restart a random layer node every 8-15 s during the missions")
+                        help="kill and restart a random layer node every 8-15 s during the missions "
+                             "(every 30-90 s in a soak run)")
+    parser.add_argument("--soak", type=float, metavar="MINUTES",
+                        help="the soak run: missions between the site's named places for MINUTES, then a report "
+                             "in <out>/soak (soak.json, soak.md, soak.png); --missions is ignored")
+    parser.add_argument("--record-limit-mb", type=float, default=RECORD_LIMIT_MB,
+                        help=f"the recording's size limit (default {RECORD_LIMIT_MB:.0f} MB): the demo stops "
+                             "recording there, a soak run keeps its newest half-limit splits")
     args = parser.parse_args(argv)
-    out = Path(args.out) / "demo"
-    out.mkdir(parents=True, exist_ok=True)
+    if args.soak is not None:
+        return soak(args)
+    out, world, spec_path, site = prepare(args, "demo")
     # The bag is written in a folder of its own (rosbag2 will not write into an existing one), then its
     # demo.mcap and metadata.yaml move up: out/demo/demo.mcap, and out/demo is a bag folder too.
     recording = out / ".recording"
     shutil.rmtree(recording, ignore_errors=True)
     recording.mkdir()
-    world = generate_world(args.seed, args.rho, load_layout())
-    files = write_world(world, out / "world")
-    resolution = load_stack().fusion.fusion.window.resolution
-    spec = bringup_spec(world, files, args.method, args.missions, resolution=resolution)
-    spec_path = out / "bringup.yaml"
-    spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     print(f"demo: field hospital seed {args.seed}, rho {args.rho}, {args.method}; missions {args.missions}", flush=True)
-    site = GridGeometry.covering(*site_extent(world, resolution), resolution)
     recorders = []
 
     cameras = load_stack().terrain.camera.rig.cameras
 
     def recorder(node):
-        recorders.append(MissionRecorder(node, site, world.wall_boxes(), recording / "demo", cameras))
+        recorders.append(MissionRecorder(node, site, world.wall_boxes(), recording / "demo", cameras,
+                                         bag_limit_mb=args.record_limit_mb))
         return recorders[-1]
 
     start = time.monotonic()

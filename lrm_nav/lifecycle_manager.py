@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 
 # Bring-up order by role; a node not named here comes last.
@@ -41,13 +42,17 @@ class LifecycleManager:
     # A node that dies more often than this within RESTART_WINDOW seconds is given up on.
     MAX_RESTARTS = 5
     RESTART_WINDOW = 60.0
+    KEEP_OUTAGES = 1000
 
     def __init__(self, harness, procs, say=print):
         self.node = harness.node
         self.procs = {p.node_name or p.name: p for p in procs}
         started = time.monotonic()
         self.say = lambda text: say(f"[{time.monotonic() - started:6.1f} s] {text}")
-        self.outages: list[Outage] = []
+        # The latest outages (a day of chaos holds thousands: older ones are dropped, outage_count counts all).
+        self.outages: deque[Outage] = deque(maxlen=self.KEEP_OUTAGES)
+        self.outage_count = 0
+        self.restart_count = dict.fromkeys(self.procs, 0)
         self.failed = None  # why the manager gave up, if it did
         self.restarts = {name: [] for name in self.procs}  # monotonic s of each restart
         self._clients: dict = {}
@@ -74,7 +79,10 @@ class LifecycleManager:
         deadline = time.monotonic() + timeout
         while not future.done() and time.monotonic() < deadline and not self._stop.is_set():
             time.sleep(0.02)
-        return future.result() if future.done() else None
+        if not future.done():
+            client.remove_pending_request(future)  # else rclpy keeps every unanswered request for good
+            return None
+        return future.result()
 
     def state(self, name: str, timeout: float = 2.0) -> str | None:
         """The node's lifecycle state, asked again every second until ``timeout``: a killed process's
@@ -168,6 +176,7 @@ class LifecycleManager:
             held_already = bool(self._down)
             self._down[name] = outage
         self.outages.append(outage)
+        self.outage_count += 1
         if name != CONTROLLER and not held_already and self.procs[CONTROLLER].alive():
             self.transition(CONTROLLER, "deactivate", timeout=2.0)
             self.say(f"bringup: {name} {why}: {CONTROLLER} deactivated, the chair stops")
@@ -185,6 +194,7 @@ class LifecycleManager:
                     self.say(f"bringup: {self.failed}: giving up, the chair stays still")
                 return
             self.restarts[name] = recent + [now]
+            self.restart_count[name] += 1
             self.say(f"bringup: restarting {name}")
             proc.restart()
         with self._lock:

@@ -62,9 +62,12 @@ def bag_topics(cameras) -> dict:
 
 class MissionRecorder:
     """Subscribes to the layers, the pose and the sim's ground truth, and records the bag; ``begin``/``end``
-    bracket a mission. ``walls``: the tents' wall boxes (xmin, xmax, ymin, ymax), drawn on the pictures."""
+    bracket a mission. ``walls``: the tents' wall boxes (xmin, xmax, ymin, ymax), drawn on the pictures.
+    ``bag_limit_mb`` and ``rotate``: the bag's size limit (io.bags.TopicRecorder); ``pictures`` false keeps
+    no per-mission mosaics (a soak run's missions would each hold five site-sized grids)."""
 
-    def __init__(self, node, site: GridGeometry, walls, bag_path=None, cameras=()):
+    def __init__(self, node, site: GridGeometry, walls, bag_path=None, cameras=(), bag_limit_mb=None,
+                 rotate: bool = False, pictures: bool = True):
         from nav_msgs.msg import OccupancyGrid, Odometry
         from std_msgs.msg import Float32, Int32, Int32MultiArray, String
 
@@ -84,7 +87,9 @@ class MissionRecorder:
         self._safety_state = "clear"
         self.rows: list = []
         self.images: list = []
-        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras)) if bag_path else None
+        self.pictures = pictures
+        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras), max_mb=bag_limit_mb, rotate=rotate) \
+            if bag_path else None
         for name in LAYERS:
             qos = LATCHED_QOS if name in ("slope", "static") else LIVE_QOS
             node.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", lambda m, n=name: self._on_grid(n, m), qos)
@@ -147,7 +152,8 @@ class MissionRecorder:
                                                          self.contacts_by, self._contacts_by0)},
             **comfort_of(self.speeds), "safety_stops": self.safety_stops,
             "stalls": stall_count(result.recoveries), "recoveries": list(result.recoveries), "reason": result.reason})
-        self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
+        if self.pictures:
+            self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
 
     def close(self) -> None:
         if self.bag is not None:

@@ -7,12 +7,13 @@ from collections import deque
 
 
 class PoseHistory:
-    """(time s, pose) pairs in arrival order, the last ``keep_seconds`` of them."""
+    """(time s, pose) pairs in arrival order, the last ``keep_seconds`` of them, and at most ``max_poses``
+    (a bound by count too: odometry whose stamps do not advance would otherwise never age out)."""
 
-    def __init__(self, keep_seconds: float):
+    def __init__(self, keep_seconds: float, max_poses: int = 2000):
         self.keep_seconds = keep_seconds
-        self._times: deque = deque()
-        self._poses: deque = deque()
+        self._times: deque = deque(maxlen=max_poses)
+        self._poses: deque = deque(maxlen=max_poses)
 
     def add(self, t: float, pose) -> None:
         if self._times and t < self._times[-1]:

@@ -137,13 +137,32 @@ class Recorded:
 
 
 class TopicRecorder:
-    """Records ``topics`` ({name: Recorded}) heard by ``node`` into a BagWriter, stamped on arrival."""
+    """Records ``topics`` ({name: Recorded}) heard by ``node`` into a BagWriter, stamped on arrival.
 
-    def __init__(self, node, path, topics: dict, storage: str = "mcap"):
+    ``max_mb`` bounds the disk it takes. Without ``rotate`` it stops recording there (said once); with
+    ``rotate`` it writes splits of ``max_mb / 2`` (``<path>``, ``<path>_1``, ``<path>_2``, ...) and deletes
+    all but the two newest, so a run of any length keeps its last ``max_mb`` or so. Each split starts with
+    the latest message of every latched topic (the slope and static maps), so each one replays whole."""
+
+    def __init__(self, node, path, topics: dict, storage: str = "mcap", max_mb: float | None = None,
+                 rotate: bool = False, say=None):
         import threading
 
-        self.writer = BagWriter(path, storage)
+        from rclpy.qos import DurabilityPolicy
+
+        self.path = Path(path)
+        self.storage = storage
+        self.writer = BagWriter(self.path, storage)
+        self.splits = [self.path]  # on disk, oldest first: at most two
+        self._split_index = 0
         self.counts = dict.fromkeys(topics, 0)
+        self.max_bytes = None if max_mb is None else float(max_mb) * 1e6
+        self.rotate = rotate
+        self.full = False  # the limit was met and recording stopped (without rotate)
+        self._bytes = 0  # serialised bytes in the current split
+        self._say = say or (lambda text: node.get_logger().warning(text))
+        self._latched = {t for t, spec in topics.items() if spec.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL}
+        self._last_latched: dict = {}
         self._seen = dict.fromkeys(topics, 0)
         self._node = node
         self._lock = threading.Lock()
@@ -152,12 +171,40 @@ class TopicRecorder:
             node.create_subscription(spec.msg_type, topic, lambda m, t=topic: self._on(t, m), spec.qos)
 
     def _on(self, topic, msg) -> None:
+        from rclpy.serialization import serialize_message
+
         with self._lock:
             spec = self._topics[topic]
             self._seen[topic] += 1
-            if self.writer is not None and (self._seen[topic] - 1) % spec.every == 0:
-                self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds, spec.qos)
-                self.counts[topic] += 1
+            if topic in self._latched:
+                self._last_latched[topic] = msg
+            if self.writer is None or (self._seen[topic] - 1) % spec.every != 0:
+                return
+            size = len(serialize_message(msg)) if self.max_bytes is not None else 0
+            if self.max_bytes is not None and self._bytes + size > (self.max_bytes / 2 if self.rotate else self.max_bytes):
+                if not self.rotate:
+                    self.writer.close()
+                    self.writer, self.full = None, True
+                    self._say(f"recording stopped at its size limit of {self.max_bytes / 1e6:.0f} MB: {self.path}")
+                    return
+                self._next_split()
+            self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds, spec.qos)
+            self._bytes += size
+            self.counts[topic] += 1
+
+    def _next_split(self) -> None:
+        import shutil
+
+        self.writer.close()
+        self._split_index += 1
+        self.splits.append(self.path.with_name(f"{self.path.name}_{self._split_index}"))
+        if len(self.splits) > 2:
+            shutil.rmtree(self.splits.pop(0), ignore_errors=True)
+        self.writer = BagWriter(self.splits[-1], self.storage)
+        self._bytes = 0
+        stamp = self._node.get_clock().now().nanoseconds
+        for topic, msg in self._last_latched.items():
+            self.writer.write(topic, msg, stamp, self._topics[topic].qos)
 
     def close(self) -> None:
         with self._lock:

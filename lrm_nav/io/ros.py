@@ -46,6 +46,8 @@ class StatusReporter:
     the current statuses on every change and from ``publish()`` (call it at ~1 Hz).
     """
 
+    MAX_REMEMBERED = 256  # log lines remembered for the quiet period
+
     def __init__(self, node, hardware_id: str = "lrm_nav", quiet_period: float = 10.0):
         self._node = node
         self._hardware_id = hardware_id
@@ -74,6 +76,8 @@ class StatusReporter:
         if seen is not None and now - seen < self._quiet_period:
             return True
         self._last_logged[(key, level, message)] = now
+        if len(self._last_logged) > self.MAX_REMEMBERED:  # messages with numbers in them: forget the quiet ones
+            self._last_logged = {k: t for k, t in self._last_logged.items() if now - t < self._quiet_period}
         logger = self._node.get_logger()
         text = f"{key}: {message}" + (f" ({detail})" if detail else "")
         if level == OK:

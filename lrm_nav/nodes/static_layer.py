@@ -49,6 +49,8 @@ class StaticLayerNode(ManagedNode):
             self.subscription(PointCloud2, s.cloud_topic, self._on_cloud,
                               QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
 
+    _logged_lethal = None  # the lethal count last logged: one line when the map changes, not per cloud
+
     def activate(self) -> None:
         if self.settings.map_file:
             self._publish(self.file_points, f"{len(self.file_points)} points from {self.settings.map_file}")
@@ -66,9 +68,12 @@ class StaticLayerNode(ManagedNode):
         self.pub.publish(msg_from_grid(risk, self.geometry, self.world_frame, self.get_clock().now().to_msg()))
         lethal = int((risk >= LETHAL).sum())
         zones = len(self.settings.band.keepouts())
-        self.status.report("map", OK, f"published {self.geometry.width}x{self.geometry.height} static map from "
-                                      f"{source}: {lethal} lethal cells, {zones} keep-out zones")
-        self.get_logger().info(f"static map from {source}: {lethal} lethal cells")
+        # The numbers go in the detail: a cloud a second must not make a log line and a /diagnostics change each.
+        self.status.report("map", OK, f"published {self.geometry.width}x{self.geometry.height} static map "
+                                      f"with {zones} keep-out zones", detail=f"from {source}: {lethal} lethal cells")
+        if self._logged_lethal != lethal:
+            self._logged_lethal = lethal
+            self.get_logger().info(f"static map from {source}: {lethal} lethal cells")
 
 
 def main(args=None):

@@ -127,7 +127,7 @@ class TerrainLayerNode(ManagedNode):
             except Exception as err:  # the layer goes stale (ERROR on /diagnostics), the node lives on
                 if not self.context.ok():
                     return  # shutting down: the node's publishers are gone
-                self.status.report("terrain", ERROR, f"update failed: {type(err).__name__}: {err}")
+                self.status.report("terrain", ERROR, f"update failed: {type(err).__name__}", detail=str(err))
 
     def _segment(self, batch) -> None:
         """Every camera's newest frame in one forward pass; their class scores on to the window stage."""
