@@ -1,6 +1,11 @@
+import os
+import sys
 from glob import glob
 
 from setuptools import find_packages, setup
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lrm_nav.executables import console_scripts  # noqa: E402
 
 package_name = "lrm_nav"
 
@@ -22,19 +27,7 @@ setup(
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={
-        "console_scripts": [
-            # One per executable that exists (INTERFACES.md names the full set).
-            "risk_fusion = lrm_nav.nodes.risk_fusion:main",
-            "slope_layer = lrm_nav.nodes.slope_layer:main",
-            "terrain_layer = lrm_nav.nodes.terrain_layer:main",
-            "static_layer = lrm_nav.nodes.static_layer:main",
-            "dynamic_layer = lrm_nav.nodes.dynamic_layer:main",
-            "mppi_controller = lrm_nav.nodes.mppi_controller:main",
-            "q500m_base = lrm_nav.nodes.q500m_base:main",
-            "safety_monitor = lrm_nav.nodes.safety_monitor:main",
-            "field_sim = lrm_nav.nodes.field_sim:main",
-            "bag_replay = lrm_nav.nodes.bag_replay:main",
-            "lrm_nav_bringup = lrm_nav.bringup:main",
-        ],
+        # One per executable, from the registry (lrm_nav/executables.py: stdlib only, safe to import here).
+        "console_scripts": console_scripts(),
     },
 )

@@ -17,8 +17,8 @@ from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from lrm_nav.dds import PROFILE_VARIABLES, frame_publisher_env
-from lrm_nav.sros2_policy import enclave
+from lrm_nav.executables import DEMO_GRAPH, enclave, params_file
+from lrm_nav.orchestration.dds import PROFILE_VARIABLES, frame_publisher_env
 
 
 def generate_launch_description():
@@ -58,19 +58,20 @@ def generate_launch_description():
         return Node(package="lrm_nav", executable=executable, name=executable, output="screen",
                     ros_arguments=["--enclave", enclave(executable)] if secure else [], **kwargs)
 
-    nodes = [
-        node("field_sim", parameters=params("field_sim.yaml", seed=LaunchConfiguration("seed")),
-             additional_env=frames_env, condition=IfCondition(LaunchConfiguration("sim"))),
-        node("slope_layer", parameters=params("slope_layer.yaml", dem_file=LaunchConfiguration("dem_file"),
-                                              dem_origin=[500000.0, 100000.0])),
-        node("static_layer", parameters=params("static_layer.yaml", map_file=LaunchConfiguration("map_file"))),
-        node("terrain_layer", parameters=params("terrain_layer.yaml", label_source="topic")),
-        node("dynamic_layer", parameters=params("dynamic_layer.yaml")),
-        node("risk_fusion", parameters=params("risk_fusion.yaml", method=LaunchConfiguration("method"))),
-        node("mppi_controller",
-             parameters=params("mppi_controller.yaml", route_method=LaunchConfiguration("method"))),
-        node("safety_monitor", parameters=params("safety_monitor.yaml")),
-        Node(package="rviz2", executable="rviz2", name="rviz2", output="screen",
-             arguments=["-d", os.path.join(config, "lrm_nav.rviz")], condition=IfCondition(LaunchConfiguration("rviz"))),
-    ]
+    # The demo's graph from the registry (lrm_nav/executables.py), each with its params file and what the
+    # launch arguments set in it.
+    overrides = {
+        "field_sim": {"seed": LaunchConfiguration("seed")},
+        "slope_layer": {"dem_file": LaunchConfiguration("dem_file"), "dem_origin": [500000.0, 100000.0]},
+        "static_layer": {"map_file": LaunchConfiguration("map_file")},
+        "terrain_layer": {"label_source": "topic"},
+        "risk_fusion": {"method": LaunchConfiguration("method")},
+        "mppi_controller": {"route_method": LaunchConfiguration("method")},
+    }
+    extra = {"field_sim": {"additional_env": frames_env, "condition": IfCondition(LaunchConfiguration("sim"))}}
+    nodes = [node(name, parameters=params(params_file(name), **overrides.get(name, {})), **extra.get(name, {}))
+             for name in DEMO_GRAPH]
+    nodes.append(Node(package="rviz2", executable="rviz2", name="rviz2", output="screen",
+                      arguments=["-d", os.path.join(config, "lrm_nav.rviz")],
+                      condition=IfCondition(LaunchConfiguration("rviz"))))
     return LaunchDescription(args + nodes)

@@ -1,5 +1,7 @@
-"""Every executable of the package: the settings class its parameters come from and the topics it
-publishes and subscribes to (without importing ROS: the study and the docs read this too). The
+"""Every executable of the package, in one place: its console script, the settings class its parameters
+come from, its params file, its place in the bring-up order, the demo's graph, and the topics it
+publishes and subscribes to (without importing ROS: setup.py, the launch file, the bring-up, the study
+and the docs read this). The
 integration tests check each running node against what is written here, and docs/INTERFACES.md is
 generated from it (``scripts/interfaces_doc``)."""
 
@@ -23,6 +25,38 @@ EXECUTABLES = {
     "field_sim": ("lrm_nav.sim.field", "FieldSimSettings"),
     "bag_replay": ("lrm_nav.io.bags", "BagReplaySettings"),
 }
+
+
+# The bring-up's own console script (lrm_nav.orchestration.bringup), beside one per node.
+BRINGUP_SCRIPT = "lrm_nav_bringup = lrm_nav.orchestration.bringup:main"
+
+# Bring-up order by role: the layers, then fusion, the monitor and the controller, the base (the chair
+# moves last), a bag player after everything it feeds; an executable not named here comes last.
+BRINGUP_ORDER = {"slope_layer": 0, "static_layer": 0, "terrain_layer": 0, "dynamic_layer": 0, "risk_fusion": 1,
+                 "safety_monitor": 2, "mppi_controller": 2, "q500m_base": 3, "field_sim": 3, "bag_replay": 4}
+
+# The demo's node graph (scripts/demo, the launch file, the soak run): field_sim for the chair, the four
+# layers, fusion, the safety monitor and the controller.
+DEMO_GRAPH = ("field_sim", "slope_layer", "static_layer", "terrain_layer", "dynamic_layer", "risk_fusion",
+              "safety_monitor", "mppi_controller")
+
+
+def console_scripts() -> list:
+    """setup.py's console scripts: ``<name> = lrm_nav.nodes.<name>:main`` for each, and the bring-up."""
+    return [f"{name} = lrm_nav.nodes.{name}:main" for name in EXECUTABLES] + [BRINGUP_SCRIPT]
+
+
+def params_file(executable: str) -> str:
+    """The executable's own params file in config/ (the shared hardware files come after it)."""
+    return f"{executable}.yaml"
+
+
+ENCLAVE_ROOT = "/lrm_nav"
+
+
+def enclave(name: str) -> str:
+    """The SROS2 enclave an executable runs as (config/sros2_policy.xml, scripts/sros2_keystore)."""
+    return f"{ENCLAVE_ROOT}/{name}"
 
 
 def settings_class(executable: str):
@@ -191,7 +225,8 @@ TOPICS = {
         Topic("/lrm/mppi/plan", "nav_msgs/msg/Path", "live", "out", "the optimal rollout"),
         Topic("/lrm/route", "nav_msgs/msg/Path", "live", "out", "the global route MPPI tracks"),
         Topic("/lrm/mission/status", "std_msgs/msg/String", "live", "out",
-              "JSON: mission, goal, state (active, stalled, reached, aborted), reason; on change and at 1 Hz"),
+              "JSON (core.mission.MissionStatus): mission, goal, state (active, stalled, reached, aborted), reason, "
+              "recovery (the number of the recovery under way while stalled, else 0); on change and at 1 Hz"),
         *_diagnostics()],
     "q500m_base": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in",

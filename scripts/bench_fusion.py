@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from lrm_nav.benchmark import median_ms
+from lrm_nav.tools.benchmark import median_ms
 from lrm_nav.core.fused_map import FusionSettings, RiskFuser
 from lrm_nav.core.fusion import NOISY_OR, FusionRule, fuse
 from lrm_nav.core.grid import GridGeometry
@@ -71,7 +71,7 @@ def bench_node_latency(samples: int) -> None:
     from lrm_nav.io.grid_msg import msg_from_grid
     from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.process import NodeProcess
+    from lrm_nav.orchestration.process import NodeProcess
 
     harness = BackgroundNode("bench_fusion")
     node = harness.node

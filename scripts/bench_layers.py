@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lrm_nav.benchmark import median_ms
+from lrm_nav.tools.benchmark import median_ms
 from lrm_nav.core.camera import DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.layers.dynamic import DynamicMapper
 from lrm_nav.core.layers.terrain import ClassScores, CostTable, TerrainMapper
@@ -57,7 +57,7 @@ def camera_image() -> np.ndarray:
     """A 640x480 colour frame with regions and edges, as a camera's has (export_segformer's sample). White
     noise would be the wrong stand-in: the random model gives it a different class almost everywhere (15% of
     2x2 blocks of score pixels agree, 86% on this frame), which doubled the window step (20 against 10 ms)."""
-    from lrm_nav.export_segformer import sample_images
+    from lrm_nav.tools.export_segformer import sample_images
 
     return sample_images(n=1)[0]
 
@@ -252,10 +252,10 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import OccupancyGrid
 
-    from lrm_nav.dds import frame_publisher_env
+    from lrm_nav.orchestration.dds import frame_publisher_env
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.process import NodeProcess, wait_for
+    from lrm_nav.orchestration.process import NodeProcess, wait_for
 
     harness = BackgroundNode("bench_layers_probe")
     node = harness.node
@@ -269,7 +269,7 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     # The cameras in a process of their own, as their drivers are, with the Fast DDS profile for frame
-    # publishers (lrm_nav.dds: without it a third of the colour images never reached the node).
+    # publishers (lrm_nav.orchestration.dds: without it a third of the colour images never reached the node).
     feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras)], start_new_session=True,
                               env=frame_publisher_env(os.environ))
     proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,

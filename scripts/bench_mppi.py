@@ -16,7 +16,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from lrm_nav.benchmark import median_ms  # noqa: E402
+from lrm_nav.tools.benchmark import median_ms  # noqa: E402
 from lrm_nav.core.grid import GridGeometry  # noqa: E402
 from lrm_nav.core.mppi.costmap import IN_CLEARANCE, FootprintCostMap  # noqa: E402
 from lrm_nav.core.mppi.critics import CriticsSettings  # noqa: E402

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from lrm_nav.benchmark import median_ms
+from lrm_nav.tools.benchmark import median_ms
 from lrm_nav.core.camera import Intrinsics
 from lrm_nav.core.grid import WindowSettings
 from lrm_nav.core.layers.dynamic import DynamicMapper, DynamicSettings
@@ -122,7 +122,7 @@ def bench_stops(trials: int) -> None:
     from lrm_nav.io.image_msg import camera_info_msg, image_msg
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.process import NodeProcess, wait_for
+    from lrm_nav.orchestration.process import NodeProcess, wait_for
 
     domain = int(os.environ.get("ROS_DOMAIN_ID", "1"))
     harness = BackgroundNode("lrm_bench_harness", domain_id=domain)
@@ -220,7 +220,7 @@ def bench_latency(frames: int) -> None:
     from lrm_nav.io.image_msg import camera_info_msg, image_msg
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.process import NodeProcess, wait_for
+    from lrm_nav.orchestration.process import NodeProcess, wait_for
 
     domain = int(os.environ.get("ROS_DOMAIN_ID", "1"))
     harness = BackgroundNode("lrm_bench_harness", domain_id=domain)
@@ -295,11 +295,11 @@ def main(argv=None) -> int:
     parser.add_argument("--dds", type=int, default=5, help="stop-time trials over DDS (0: none)")
     parser.add_argument("--frames", type=int, default=200, help="obstacle frames for the latency (0: none)")
     args = parser.parse_args(argv)
-    # This process publishes 640 x 480 depth frames: it needs the Fast DDS segment they fit in (lrm_nav.dds),
+    # This process publishes 640 x 480 depth frames: it needs the Fast DDS segment they fit in (lrm_nav.orchestration.dds),
     # set before its first participant.
     import os
 
-    from lrm_nav.dds import frame_publisher_env
+    from lrm_nav.orchestration.dds import frame_publisher_env
 
     os.environ.update(frame_publisher_env(os.environ))
     bench_frames(args.repeats)

@@ -15,7 +15,7 @@ import time
 from lrm_nav.study.engines import Task, make_engine
 from lrm_nav.study.runner import load_study
 from lrm_nav.study.trials import make_trials
-from lrm_nav.world_files import load_layout
+from lrm_nav.sim.world_files import load_layout
 
 SWEEP_RUNS = 10_000
 NODE_CPUS = 16

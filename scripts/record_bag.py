@@ -20,15 +20,15 @@ def main(argv=None) -> int:
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import CameraInfo, Image
 
-    from lrm_nav.bringup import run
-    from lrm_nav.demo import bringup_spec
+    from lrm_nav.orchestration.bringup import run
+    from lrm_nav.demo.cli import bringup_spec
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
     from lrm_nav.io.bags import Recorded, TopicRecorder
     from lrm_nav.io.config import load_stack
     from lrm_nav.io.paths import config_path
     from lrm_nav.sim.world import generate_world
-    from lrm_nav.world_files import load_layout, write_world
+    from lrm_nav.sim.world_files import load_layout, write_world
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="the bag folder to create")

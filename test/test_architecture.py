@@ -29,13 +29,34 @@ def imports(path: Path) -> set:
     return out
 
 
+# The package's layers, each a folder; at the root only the executable registry (``executables``).
+LAYERS = ("core", "io", "sim", "nodes", "orchestration", "study", "demo", "tools")
+
+
 def layer(module: str) -> str:
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 and parts[1] in ("core", "io", "sim", "nodes") else "app"
+    if len(parts) > 1 and parts[1] in LAYERS:
+        return parts[1]
+    return "registry" if module in ("lrm_nav", "lrm_nav.executables") else "root"
 
 
-# Who may import whom inside the package: core nothing else; io and sim the core only; the rest anything.
-ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "sim"}}
+# Who may import whom inside the package. core: nothing else (pure numpy, no ROS). io: the core (ROS
+# messages, files, models). sim: the core, and io's file writers for the world's files (no ROS).
+# nodes: core, io, sim and the registry, never another node. orchestration (bring-up, missions, chaos,
+# lifecycle manager, processes, DDS): core, io and the registry, never a node or the simulator. study:
+# core, io, sim (it drives the core pipeline, no processes). demo and tools: anything but a node's module.
+ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "sim", "io"},
+           "nodes": {"core", "io", "sim", "nodes", "registry"},
+           "orchestration": {"core", "io", "orchestration", "registry"},
+           "study": {"core", "io", "sim", "study", "registry"},
+           "demo": {"core", "io", "sim", "orchestration", "demo", "registry"},
+           "tools": {"core", "io", "tools", "registry"}, "registry": set()}
+SIM_MAY_USE = ("lrm_nav.io.dem", "lrm_nav.io.ply", "lrm_nav.io.paths")  # file writers, no ROS
+
+
+def test_the_root_holds_the_registry_and_the_layers_only():
+    loose = [name for name, _ in modules() if layer(name) == "root"]
+    assert not loose, f"modules outside the layers {LAYERS}: {loose}"
 
 
 def test_imports_run_one_way():
@@ -45,17 +66,17 @@ def test_imports_run_one_way():
         for imported in imports(path):
             if imported.startswith("lrm_nav."):
                 theirs = layer(imported)
-                if mine in ALLOWED and theirs not in ALLOWED[mine]:
-                    bad.append(f"{name} imports {imported}")
-                if theirs == "nodes" and mine != "nodes" and imported != "lrm_nav.nodes":
-                    bad.append(f"{name} imports the node {imported}")
+                if theirs not in ALLOWED[mine]:
+                    bad.append(f"{name} ({mine}) imports {imported} ({theirs})")
+                if mine == "sim" and theirs == "io" and imported not in SIM_MAY_USE:
+                    bad.append(f"{name} imports {imported}: the simulator uses io's file writers only")
                 if mine == "nodes" and theirs == "nodes" and imported != name:
                     bad.append(f"{name} imports another node, {imported}")
     assert not bad, "\n".join(bad)
 
 
-def test_ros_code_lives_in_io_nodes_and_the_apps_only():
-    bad = [f"{name} imports {imported}" for name, path in modules() if layer(name) in ("core", "sim")
+def test_ros_code_lives_in_io_nodes_orchestration_and_the_apps_only():
+    bad = [f"{name} imports {imported}" for name, path in modules() if layer(name) in ("core", "sim", "study", "registry")
            for imported in imports(path) if imported.split(".")[0] in ROS_MODULES]
     assert not bad, "\n".join(bad)
 
@@ -82,7 +103,7 @@ def settings_fields():
     return names
 
 
-@pytest.mark.parametrize("part", ["core", "io", "sim", "study"])
+@pytest.mark.parametrize("part", ["core", "io", "sim", "study", "orchestration", "demo", "tools"])
 def test_no_function_repeats_a_settings_default(part):
     # A keyword default named like a settings field (``def f(..., decay=1.0)``) is the same default twice.
     fields = settings_fields() - {"x", "y"}

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from lrm_nav.executables import EXECUTABLES
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 COLCON = Path(sys.executable).parent / "colcon"

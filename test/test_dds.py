@@ -4,8 +4,8 @@ it sets (test/integration/test_dds_profile.py: that it talks to a process withou
 import os
 import xml.etree.ElementTree as ET
 
-from lrm_nav.dds import PROFILE_VARIABLES, frame_publisher_env, publishes_frames
-from lrm_nav.process import NodeProcess
+from lrm_nav.orchestration.dds import PROFILE_VARIABLES, frame_publisher_env, publishes_frames
+from lrm_nav.orchestration.process import NodeProcess
 
 
 def test_the_frame_publishers_get_the_profile_and_the_layers_do_not():

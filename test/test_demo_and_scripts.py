@@ -6,7 +6,7 @@ from pathlib import Path
 
 import cv2
 
-from lrm_nav import fusion_demo as demo
+from lrm_nav.demo import fusion_demo as demo
 
 ROOT = Path(__file__).resolve().parents[1]
 

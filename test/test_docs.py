@@ -1,7 +1,7 @@
 """docs/INTERFACES.md is generated from the code: a change to a topic or a parameter that is not
 regenerated into it fails here (run scripts/interfaces_doc)."""
 
-from lrm_nav.interfaces_doc import DOC, render
+from lrm_nav.tools.interfaces_doc import DOC, render
 
 
 def test_interfaces_doc_is_up_to_date():

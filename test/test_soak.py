@@ -2,15 +2,16 @@
 
 import time
 
+from lrm_nav.core.mission import MissionOutcome, RecoveryStep
+from lrm_nav.orchestration.missions import MissionResult
 from lrm_nav.sim.world import generate_world
-from lrm_nav.soak import MAX_SAMPLES, SoakPlan, bounded_append, soak_markdown, verdicts
-from lrm_nav.world_files import load_layout
+from lrm_nav.demo.soak import MAX_SAMPLES, SoakPlan, bounded_append, soak_markdown, verdicts
+from lrm_nav.sim.world_files import load_layout
 
 
-class Result:
-    def __init__(self, reached, reason="all goals reached", recoveries=()):
-        self.reached, self.reason, self.started, self.ended = reached, reason, 0.0, 12.5
-        self.recoveries = list(recoveries)
+def Result(reached, reason="all goals reached", outcome=None):
+    outcome = outcome or (MissionOutcome.REACHED if reached else MissionOutcome.ABORTED)
+    return MissionResult("soak", outcome, reason, 0.0, 12.5, recoveries=[RecoveryStep(1, "stalled (x): recovery 1: waiting")])
 
 
 def test_missions_go_between_named_places_through_the_module_doors():
@@ -44,7 +45,7 @@ def test_a_failed_mission_starts_the_next_from_where_the_chair_stopped():
     module = world.tents[0]
     name, mission = plan.next((0.0, module.inside[0], module.inside[1], 0.0))  # stopped inside a module
     assert plan._current[0] == module.name and mission["goals"][0] == f"{module.name}_door"
-    plan.done(Result(False, "timed out after 90 s (last status: tracking the route)"))
+    plan.done(Result(False, "timed out after 90 s (last status: tracking the route)", MissionOutcome.TIMEOUT))
     assert plan.missions[-1]["outcome"] == "timeout"
     name, _ = plan.next((0.0, 1.0, 2.0, 0.0))  # on open ground: named by where it is
     assert "(1.0, 2.0) ->" in name

@@ -27,7 +27,7 @@ from lrm_nav.io.ros import LIVE_QOS, NodeStartupError, run_node, verdict_level
 from lrm_nav.io.who_drives import BaseGuard
 from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
 from lrm_nav.sim.world import generate_world
-from lrm_nav.world_files import load_layout
+from lrm_nav.sim.world_files import load_layout
 
 
 class FieldSimNode(ManagedNode):

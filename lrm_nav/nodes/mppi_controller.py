@@ -19,6 +19,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
 from lrm_nav.core.bounds import InputRefused
+from lrm_nav.core.mission import MissionState, MissionStatus
 from lrm_nav.core.mppi.controller import NavigationController, State
 from lrm_nav.core.stack import MPPIControllerSettings
 from lrm_nav.io.grid_msg import quaternion_from_yaw
@@ -27,11 +28,11 @@ from lrm_nav.io.pose_msg import command_msg, goal_from_msg
 from lrm_nav.io.lifecycle import ManagedNode
 from lrm_nav.io.ros import ERROR, LATCHED_QOS, LIVE_QOS, OK, WARN, run_node
 
-# The controller's state as /lrm/mission/status names it (INTERFACES.md: active, reached, aborted), and
-# how loud /diagnostics says it.
-MISSION_STATE = {State.IDLE: ("active", OK), State.ACTIVE: ("active", OK), State.PAUSED: ("active", WARN),
-                 State.BLOCKED: ("active", WARN), State.STALLED: ("stalled", WARN), State.ABORTED: ("aborted", ERROR),
-                 State.REACHED: ("reached", OK)}
+# The controller's state as /lrm/mission/status names it (core.mission), and how loud /diagnostics says it.
+MISSION_STATE = {State.IDLE: (MissionState.ACTIVE, OK), State.ACTIVE: (MissionState.ACTIVE, OK),
+                 State.PAUSED: (MissionState.ACTIVE, WARN), State.BLOCKED: (MissionState.ACTIVE, WARN),
+                 State.STALLED: (MissionState.STALLED, WARN), State.ABORTED: (MissionState.ABORTED, ERROR),
+                 State.REACHED: (MissionState.REACHED, OK)}
 
 
 class MPPIControllerNode(ManagedNode):
@@ -47,7 +48,7 @@ class MPPIControllerNode(ManagedNode):
         self.pose = self.velocity = None
         self.odom_at = self.map_at = None
         self.goal_id = 0
-        self.mission = None  # the status JSON of the current goal
+        self.mission: MissionStatus | None = None  # the status of the current goal
         self.stamped = settings.cmd_vel.use_stamped_cmd_vel
         self.cmd_pub = self.publisher(TwistStamped if self.stamped else Twist, "/cmd_vel_nav", LIVE_QOS)
         self.plan_pub = self.publisher(Path, "/lrm/mppi/plan", LIVE_QOS)
@@ -128,25 +129,26 @@ class MPPIControllerNode(ManagedNode):
             self.controller.clear_goal()
             position = (msg.pose.position.x, msg.pose.position.y)
             shown = list(position) + [0.0] if all(math.isfinite(v) and abs(v) < 1e12 for v in position) else None
-            self._set_status("aborted", f"goal rejected: {err}", ERROR, shown)
+            self._set_status(MissionState.ABORTED, f"goal rejected: {err}", ERROR, shown)
             return
         self.controller.set_goal(*goal)
         self.guard.accept("goal", "goal accepted")
-        self._set_status("active", "new goal", OK, goal)
+        self._set_status(MissionState.ACTIVE, "new goal", OK, goal)
 
     # Output -------------------------------------------------------------------------------------------
-    def _set_status(self, state: str, reason: str, level, goal=None) -> None:
-        goal = goal if goal is not None or state == "aborted" else (self.mission or {}).get("goal")
-        mission = {"mission": f"goal-{self.goal_id}", "goal": [round(float(g), 3) for g in goal] if goal else None,
-                   "state": state, "reason": reason}
+    def _set_status(self, state: MissionState, reason: str, level, goal=None, recovery: int = 0) -> None:
+        if goal is None and state is not MissionState.ABORTED and self.mission is not None:
+            goal = self.mission.goal  # the goal stays on every status of its mission
+        mission = MissionStatus(f"goal-{self.goal_id}", [round(float(g), 3) for g in goal] if goal else None, state,
+                                reason, recovery)
         if mission != self.mission:
             self.mission = mission
-            self.status_pub.publish(String(data=json.dumps(mission)))
-            self.status.report("mission", level, f"{state}: {reason}")
+            self.status_pub.publish(String(data=mission.to_json()))
+            self.status.report("mission", level, f"{state.value}: {reason}")
 
     def _heartbeat(self) -> None:
         if self.mission is not None:
-            self.status_pub.publish(String(data=json.dumps(self.mission)))
+            self.status_pub.publish(String(data=self.mission.to_json()))
 
     def _command(self, v: float, w: float) -> None:
         self.cmd_pub.publish(command_msg(v, w, self.stamped, self.get_clock().now().to_msg()))
@@ -185,7 +187,7 @@ class MPPIControllerNode(ManagedNode):
         state, level = MISSION_STATE[decision.state]
         reason = decision.reason if decision.state in (State.ACTIVE, State.REACHED, State.STALLED, State.ABORTED) \
             else f"{decision.state.value}: {decision.reason}"
-        self._set_status(state, reason, level)
+        self._set_status(state, reason, level, recovery=decision.recovery)
 
 
 def main(args=None):

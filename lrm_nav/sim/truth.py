@@ -21,13 +21,19 @@ def surface_costs(table: CostTable) -> np.ndarray:
     return np.nan_to_num(table.costs[SURFACE_ADE], nan=0.0).astype(np.float32)
 
 
+def true_slope(world: World, geometry: GridGeometry) -> np.ndarray:
+    """The ground's true slope (degrees) at each cell centre of ``geometry``."""
+    x, y = geometry.cell_centers()
+    _, gx, gy = world.ground(x, y)
+    return np.degrees(np.arctan(np.hypot(gx, gy)))
+
+
 def true_risk(world: World, geometry: GridGeometry, table: CostTable, tiers: SlopeTiers) -> np.ndarray:
     """The ground-truth risk map 0..100 on ``geometry``: the true slope's tier and the surface's cost
     combined by Noisy-OR, tent walls (and a wall's thickness round them) and keep-outs 100. One map for
     every method under evaluation."""
     x, y = geometry.cell_centers()
-    _, gx, gy = world.ground(x, y)
-    slope = slope_tiers(np.degrees(np.arctan(np.hypot(gx, gy))), tiers) / 100.0
+    slope = slope_tiers(true_slope(world, geometry), tiers) / 100.0
     terrain = surface_costs(table)[world.surface(x, y)] / 100.0
     risk = noisy_or(np.stack([slope, terrain]).astype(np.float32)) * 100.0
     margin = WALL_THICKNESS
@@ -60,12 +66,17 @@ def footprint_risk(truth: np.ndarray, geometry: GridGeometry, half_width: float)
     return maximum_filter(truth, footprint=disc, mode="nearest")
 
 
-def route_answer(truth: np.ndarray, geometry: GridGeometry, start, goal, half_width: float) -> RouteAnswer:
+def route_answer(truth: np.ndarray, geometry: GridGeometry, start, goal, half_width: float,
+                 impassable: np.ndarray | None = None) -> RouteAnswer:
     """Whether start and goal (x, y) are joined (8-connected cells) through cells whose footprint risk is
     below lethal, and the least peak footprint risk over such ways: the lowest risk level at which they
-    are still joined (a bottleneck path, by binary search over the map's risk levels)."""
+    are still joined (a bottleneck path, by binary search over the map's risk levels). ``impassable``
+    (bool, the map's shape): cells the chair may not be on whatever their risk (ground steeper than it may
+    lean), lethal for the answer."""
     from scipy.ndimage import label
 
+    if impassable is not None:
+        truth = np.where(impassable, np.float32(LETHAL), truth)
     risk = footprint_risk(truth, geometry, half_width)
     cells = []
     for x, y in (start[:2], goal[:2]):

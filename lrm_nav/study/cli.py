@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from lrm_nav.study.runner import METHODS, StudySettings, load_study, trial_answer
 from lrm_nav.study.trials import make_trials
-from lrm_nav.world_files import load_layout
+from lrm_nav.sim.world_files import load_layout
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
           "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",

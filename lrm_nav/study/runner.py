@@ -39,7 +39,7 @@ from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
 from lrm_nav.sim.truth import true_risk
 from lrm_nav.sim.world import World, generate_world
 from lrm_nav.study.trials import Trial
-from lrm_nav.world_files import load_layout, method_overrides, site_overrides, write_world
+from lrm_nav.sim.world_files import load_layout, method_overrides, site_overrides, write_world
 
 METHODS = ("noisy_or", "max", "log_odds", "none")
 
@@ -147,22 +147,26 @@ def trial_setting(trial: Trial, study: StudySettings) -> TrialSetting:
 
 @functools.lru_cache(maxsize=1)
 def _truth_inputs():
-    """(cost table, slope tiers, resolution) of the shipped stack, for the trials' answers."""
+    """(cost table, slope tiers, resolution, the safety monitor's max_tilt_deg) of the shipped stack, for
+    the trials' answers."""
     stack = load_stack()
     return (load_cost_table(stack.terrain.cost_table or None), stack.slope.tiers,
-            stack.fusion.fusion.window.resolution)
+            stack.fusion.fusion.window.resolution, stack.safety.safety.tilt.max_tilt_deg)
 
 
 def trial_answer(world: World, start, goal):
     """The ground truth's answer for a mission in ``world`` (``sim.truth.RouteAnswer``): the site's true
-    risk (slopes, surfaces, tent walls, keep-outs) on the windows' lattice, the real chair's half-width."""
-    from lrm_nav.sim.truth import route_answer
-    from lrm_nav.world_files import site_extent
+    risk (slopes, surfaces, tent walls, keep-outs) on the windows' lattice, the real chair's half-width,
+    ground steeper than the chair may lean (the safety monitor's ``max_tilt_deg``, the Q500M's rated 8
+    degrees) impassable: a way over it is no way for this chair, and the monitor rightly stops it there."""
+    from lrm_nav.sim.truth import route_answer, true_slope
+    from lrm_nav.sim.world_files import site_extent
 
-    table, tiers, resolution = _truth_inputs()
+    table, tiers, resolution, max_tilt = _truth_inputs()
     geometry = GridGeometry.covering(*site_extent(world, resolution), resolution)
     truth = true_risk(world, geometry, table, tiers)
-    return route_answer(truth, geometry, start, goal, Footprint.q500m().width / 2.0)
+    return route_answer(truth, geometry, start, goal, Footprint.q500m().width / 2.0,
+                        impassable=true_slope(world, geometry) > max_tilt)
 
 
 def shortest_path_length(static: np.ndarray, geometry: GridGeometry, start, goal) -> float:

@@ -6,7 +6,7 @@ import os
 import pytest
 
 from lrm_nav.io.spin import BackgroundNode
-from lrm_nav.process import NodeProcess
+from lrm_nav.orchestration.process import NodeProcess
 
 _domains = itertools.count()
 

@@ -11,7 +11,7 @@ from std_msgs.msg import String
 
 from lrm_nav.io.config import node_files
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 JACKAL = Path(__file__).resolve().parents[1] / "data" / "jackal_odom_imu_rosbag2"
 FIELD_BAG = Path(__file__).resolve().parents[1] / "data" / "field_intake_bag"

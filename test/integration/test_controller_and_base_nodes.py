@@ -14,7 +14,7 @@ from std_msgs.msg import String
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 # The world the test's "fusion" knows: a lethal post on the straight line to the goal.
 WORLD = GridGeometry(0.3, 80, 60, -6.0, -9.0)

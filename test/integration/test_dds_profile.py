@@ -5,7 +5,7 @@ import os
 import subprocess
 import sys
 
-from lrm_nav.dds import frame_publisher_env
+from lrm_nav.orchestration.dds import frame_publisher_env
 
 PUBLISH = """
 import sys, time, numpy as np, rclpy
@@ -27,7 +27,7 @@ def test_a_publisher_with_the_profile_reaches_a_subscriber_without_it(ros, ros_d
     from sensor_msgs.msg import Image
 
     from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
-    from lrm_nav.process import wait_for
+    from lrm_nav.orchestration.process import wait_for
 
     got = []
     ros.node.create_subscription(Image, "/cam/color/image_raw", got.append, IMAGE_RELIABLE_QOS)

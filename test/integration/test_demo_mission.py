@@ -5,10 +5,10 @@ from pathlib import Path
 
 import yaml
 
-from lrm_nav.bringup import run
-from lrm_nav.demo import bringup_spec
+from lrm_nav.orchestration.bringup import run
+from lrm_nav.demo.cli import bringup_spec
 from lrm_nav.sim.world import generate_world
-from lrm_nav.world_files import load_layout, write_world
+from lrm_nav.sim.world_files import load_layout, write_world
 
 
 def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain, monkeypatch):
@@ -24,8 +24,8 @@ def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain,
     path = tmp_path / "bringup.yaml"
     path.write_text(yaml.safe_dump(spec))
     from lrm_nav.core.grid import GridGeometry
-    from lrm_nav.recorder import MissionRecorder
-    from lrm_nav.world_files import site_extent
+    from lrm_nav.demo.recorder import MissionRecorder
+    from lrm_nav.sim.world_files import site_extent
 
     site = GridGeometry.covering(*site_extent(world, 0.3), 0.3)
     recorders = []

@@ -16,7 +16,7 @@ from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.paths import config_path
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 LAYOUTS = {  # params file -> (depth topic, camera_info topic) the driver publishes
     "camera_rig_realsense.yaml": ("/camera/camera/aligned_depth_to_color/image_raw",

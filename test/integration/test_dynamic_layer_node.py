@@ -8,7 +8,7 @@ from lrm_nav.core.camera import Intrinsics
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 # As in test/core/layers/test_dynamic.py: a forward camera 0.6 m up, 20 x 10 pixels, f = 10; a person
 # 3.1 m ahead in columns 8..11 fills window cells (rows 15..18, column 27).

@@ -17,7 +17,7 @@ from rcl_interfaces.srv import SetParameters
 from std_msgs.msg import String
 
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 
 def call(ros, srv_type, name, request, timeout=20.0):
@@ -117,11 +117,12 @@ def test_a_layer_killed_under_the_manager_stops_the_chair_until_it_is_back(ros, 
     """The demo's graph under the lifecycle manager: terrain_layer is killed while the chair drives; the
     controller is deactivated at once (the chair stops), the manager says which node and why, restarts
     it, and the chair drives on to the goal."""
-    from lrm_nav.bringup import Bringup, MissionRunner
-    from lrm_nav.demo import bringup_spec
-    from lrm_nav.lifecycle_manager import LifecycleManager
+    from lrm_nav.orchestration.bringup import Bringup
+    from lrm_nav.orchestration.missions import MissionRunner
+    from lrm_nav.demo.cli import bringup_spec
+    from lrm_nav.orchestration.lifecycle_manager import LifecycleManager
     from lrm_nav.sim.world import generate_world
-    from lrm_nav.world_files import load_layout, write_world
+    from lrm_nav.sim.world_files import load_layout, write_world
 
     monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain))
     world = generate_world(1, 1.0, load_layout())
@@ -139,7 +140,7 @@ def test_a_layer_killed_under_the_manager_stops_the_chair_until_it_is_back(ros, 
     try:
         assert manager.bring_up(), said
         manager.start_watching()
-        runner = MissionRunner(ros.node, {"short": {"goals": [[-24.0, -4.0]], "timeout": 90.0}}, {})
+        runner = MissionRunner(ros.node, {"short": {"goals": [[-24.0, -4.0]], "timeout": 90.0}}, {}, "map")
         result = {}
         driving = threading.Thread(target=lambda: result.update(r=runner.run("short", lambda: False, said.append)))
         driving.start()

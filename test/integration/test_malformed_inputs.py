@@ -29,7 +29,7 @@ from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.ply import write_ply_points
 from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 ENVELOPE = Envelope()
 

@@ -16,7 +16,7 @@ from rcl_interfaces.srv import SetParameters
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 POSE = (1.0, 2.0)
 UNKNOWN_RISK = 0.2

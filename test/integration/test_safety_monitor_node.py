@@ -17,7 +17,7 @@ from std_srvs.srv import Trigger
 
 from lrm_nav.core.camera import Intrinsics
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 # A level camera 0.3 m ahead of the axle, 0.6 m up: a wall at world x = X is depth X - 0.3 - chair x.
 FORWARD = Intrinsics.from_fov(32, 24, math.radians(90.0))

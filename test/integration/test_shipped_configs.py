@@ -13,7 +13,7 @@ from lrm_nav.core.settings import to_flat
 from lrm_nav.executables import settings_class, topics_of
 from lrm_nav.io.config import load_settings, node_files
 from lrm_nav.io.ply import write_ply_points
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 CASES = {
     "risk_fusion": ({}, "fusing slope"),

@@ -8,7 +8,7 @@ from nav_msgs.msg import OccupancyGrid
 from rasterio.transform import Affine
 
 from lrm_nav.io.ros import LATCHED_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 
 def write_params(path, dem_file, extra=""):

@@ -4,9 +4,10 @@ import json
 
 import pytest
 
-from lrm_nav.demo import NODES, main
+from lrm_nav.demo.cli import main
+from lrm_nav.executables import DEMO_GRAPH
 from lrm_nav.io.bags import open_bag
-from lrm_nav.soak import HARNESS, RATE_TOPICS, SAMPLE_PERIOD
+from lrm_nav.demo.soak import HARNESS, RATE_TOPICS, SAMPLE_PERIOD
 
 
 @pytest.mark.slow
@@ -19,7 +20,7 @@ def test_a_short_soak_with_chaos_reports_every_node_rate_mission_and_a_bounded_r
     report = json.loads((out / "soak.json").read_text())
     assert code == 0, (out / "soak.md").read_text()
     assert report["minutes"] == 1.5 and report["ran_s"] >= 90.0
-    assert set(report["nodes"]) == {name for name, _ in NODES} | {HARNESS}
+    assert set(report["nodes"]) == set(DEMO_GRAPH) | {HARNESS}
     for name, series in report["nodes"].items():
         times = [t for t, _ in series["rss_mb"]]
         assert len(times) >= 8, name  # every 10 s for the whole run (a killed node misses a sample at most)

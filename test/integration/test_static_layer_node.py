@@ -8,7 +8,7 @@ from sensor_msgs.msg import PointCloud2
 from lrm_nav.io.cloud_msg import cloud_from_points
 from lrm_nav.io.ply import write_ply_points
 from lrm_nav.io.ros import LATCHED_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 
 def grid(msg):

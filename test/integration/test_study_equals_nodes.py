@@ -18,11 +18,11 @@ from lrm_nav.io.grid_msg import msg_from_grid
 from lrm_nav.io.image_msg import camera_info_msg, image_msg
 from lrm_nav.io.pose_msg import odometry_msg
 from lrm_nav.io.ros import LATCHED_QOS, LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 from lrm_nav.sim.field import FieldSimulation
 from lrm_nav.study.runner import load_study, run_stack, trial_setting
 from lrm_nav.study.trials import make_trials
-from lrm_nav.world_files import load_layout, site_overrides, write_world
+from lrm_nav.sim.world_files import load_layout, site_overrides, write_world
 
 
 def study_trial():

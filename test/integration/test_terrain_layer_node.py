@@ -6,7 +6,7 @@ from nav_msgs.msg import OccupancyGrid
 from segformer_model import tiny_segformer
 
 from lrm_nav.io.ros import LIVE_QOS
-from lrm_nav.process import wait_for
+from lrm_nav.orchestration.process import wait_for
 
 GRASS, ROAD = 9, 6
 

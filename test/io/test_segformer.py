@@ -21,7 +21,7 @@ def exported(tmp_path_factory):
     """A tiny random model, and its export (fp32 and int8) through scripts/export_segformer's code."""
     folder = tmp_path_factory.mktemp("model")
     tiny_segformer(folder / "hf", seed=3, input_size=64)
-    done = subprocess.run([sys.executable, "-m", "lrm_nav.export_segformer", str(folder / "hf"),
+    done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
                            str(folder / "model.onnx"), "--int8"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     return folder, done.stdout
@@ -72,7 +72,7 @@ def test_the_export_is_rewritten_and_the_stock_graph_is_there_on_request(exporte
     rewritten = "rewritten (decode head folded, feed-forwards channels first)"
     assert f"graph {rewritten}" in printed
     assert json.loads((folder / "model.json").read_text())["graph"] == rewritten
-    done = subprocess.run([sys.executable, "-m", "lrm_nav.export_segformer", str(folder / "hf"),
+    done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
                            str(tmp_path / "stock.onnx"), "--stock"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "graph stock)" in done.stdout and "classes agree on 100.000% of pixels" in done.stdout
@@ -97,7 +97,7 @@ def test_the_layer_from_logit_resolution_agrees_with_the_full_upsample(exported)
     from lrm_nav.io.config import load_cost_table, load_settings, load_stack, node_files
     from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
     from lrm_nav.sim.world import generate_world
-    from lrm_nav.world_files import load_layout
+    from lrm_nav.sim.world_files import load_layout
 
     folder, _ = exported
     seg = SegformerSegmenter(folder / "model.onnx", "cpu", "auto")

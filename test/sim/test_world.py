@@ -10,7 +10,7 @@ from lrm_nav.sim.cameras import camera_pose, render
 from lrm_nav.sim.crowd import Person
 from lrm_nav.sim.layout import ADE, Tent, patch_counts
 from lrm_nav.sim.world import World, generate_world as generate_on
-from lrm_nav.world_files import load_layout, write_world
+from lrm_nav.sim.world_files import load_layout, write_world
 
 LAYOUT = load_layout()
 

@@ -68,7 +68,7 @@ def test_a_worker_imports_no_rclpy():
             "from lrm_nav.study.engines import Task, run_task\n"
             "from lrm_nav.study.runner import load_study\n"
             "from lrm_nav.study.trials import make_trials\n"
-            "from lrm_nav.world_files import load_layout\n"
+            "from lrm_nav.sim.world_files import load_layout\n"
             "trial = make_trials(1, [1.0], 0, load_layout())[0]\n"
             "run_task(Task(trial, ('noisy_or',), load_study(), 2.0))\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags', 'rosidl_runtime_py')))\n")

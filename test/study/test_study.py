@@ -10,7 +10,7 @@ import numpy as np
 from lrm_nav.study.cli import FIELDS, main, paired, read_runs, summarise
 from lrm_nav.study.runner import METHODS, run_trial
 from lrm_nav.study.trials import PROFILES, Trial, make_trials
-from lrm_nav.world_files import load_layout
+from lrm_nav.sim.world_files import load_layout
 
 LAYOUT = load_layout()
 

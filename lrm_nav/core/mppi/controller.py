@@ -90,6 +90,7 @@ class Decision:
     plan: np.ndarray | None = None  # (h, 3) the optimal rollout
     route: np.ndarray | None = None  # (n, 2)
     target: tuple | None = None
+    recovery: int = 0  # while stalled: the number of the recovery under way for this goal
 
 
 class NavigationController:
@@ -297,7 +298,7 @@ class NavigationController:
             self.progress.reset()
             self._causes.clear()
             self.driven.truncate_at(pose[0], pose[1])  # the way it came stays there for the next back-up
-        return Decision(command, State.STALLED, reason, route=self.route)
+        return Decision(command, State.STALLED, reason, route=self.route, recovery=recovery.attempt)
 
     def _route_heading(self, pose):
         """The heading (rad) the route leaves the chair's position in, or None without a route."""

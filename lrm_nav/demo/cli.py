@@ -17,16 +17,10 @@ from pathlib import Path
 import yaml
 
 from lrm_nav.core.grid import GridGeometry
+from lrm_nav.executables import DEMO_GRAPH, params_file
 from lrm_nav.io.config import load_stack
 from lrm_nav.sim.world import generate_world
-from lrm_nav.world_files import WorldFiles, load_layout, method_overrides, site_extent, site_overrides, write_world
-
-
-# The demo's graph, in bring-up order; each node with its params file in config/.
-NODES = (("field_sim", "field_sim.yaml"), ("slope_layer", "slope_layer.yaml"), ("static_layer", "static_layer.yaml"),
-         ("terrain_layer", "terrain_layer.yaml"), ("dynamic_layer", "dynamic_layer.yaml"),
-         ("risk_fusion", "risk_fusion.yaml"), ("safety_monitor", "safety_monitor.yaml"),
-         ("mppi_controller", "mppi_controller.yaml"))
+from lrm_nav.sim.world_files import WorldFiles, load_layout, method_overrides, site_extent, site_overrides, write_world
 
 
 def bringup_spec(world, files: WorldFiles, method: str, missions, resolution: float, camera_size=None) -> dict:
@@ -41,7 +35,8 @@ def bringup_spec(world, files: WorldFiles, method: str, missions, resolution: fl
               ("triage", "discharge", "staging", *[t.name for t in world.tents], *[f"{t.name}_door" for t in world.tents])}
     return {
         "world_frame": "map",
-        "nodes": [{"executable": node, "params_file": file, "params": params.get(node, {})} for node, file in NODES],
+        "nodes": [{"executable": node, "params_file": params_file(node), "params": params.get(node, {})}
+                  for node in DEMO_GRAPH],
         "missions_file": "missions.yaml",
         "missions": list(missions),
         "places": places,
@@ -70,10 +65,10 @@ def prepare(args, folder: str):
 
 
 def soak(args) -> int:
-    """``--soak MINUTES``: missions without end, sampled, then soak.json/.md/.png (lrm_nav.soak)."""
-    from lrm_nav.bringup import run
-    from lrm_nav.recorder import MissionRecorder
-    from lrm_nav.soak import SoakPlan, SoakSampler, soak_report, write_soak
+    """``--soak MINUTES``: missions without end, sampled, then soak.json/.md/.png (lrm_nav.demo.soak)."""
+    from lrm_nav.orchestration.bringup import run
+    from lrm_nav.demo.recorder import MissionRecorder
+    from lrm_nav.demo.soak import SoakPlan, SoakSampler, soak_report, write_soak
 
     out, world, spec_path, site = prepare(args, "soak")
     recording = out / "recording"
@@ -117,8 +112,8 @@ def soak(args) -> int:
 
 
 def main(argv=None) -> int:
-    from lrm_nav.bringup import run
-    from lrm_nav.recorder import MissionRecorder
+    from lrm_nav.orchestration.bringup import run
+    from lrm_nav.demo.recorder import MissionRecorder
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out", help="output folder (default: out); results go in <out>/demo")

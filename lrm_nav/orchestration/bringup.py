@@ -18,21 +18,19 @@ Relative paths are taken from the YAML's folder, then from the package's config/
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import signal
 import sys
-import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
 from lrm_nav.io.config import SHARED_FILES
 from lrm_nav.io.paths import config_path
-from lrm_nav.process import NodeProcess
+from lrm_nav.orchestration.chaos import Chaos
+from lrm_nav.orchestration.missions import MissionRunner
+from lrm_nav.orchestration.process import NodeProcess
 
 
 def resolve(path, base: Path) -> str:
@@ -42,125 +40,6 @@ def resolve(path, base: Path) -> str:
         return str(base / candidate)
     packaged = config_path(candidate.name)
     return str(packaged if packaged.exists() else base / candidate)
-
-
-@dataclass
-class MissionResult:
-    name: str
-    reached: bool
-    reason: str
-    started: float
-    ended: float
-    goals_reached: int = 0
-    path: list = field(default_factory=list)  # (t, x, y, yaw)
-    goals: list = field(default_factory=list)  # (x, y) of each goal
-    recoveries: list = field(default_factory=list)  # each recovery step the controller reported, in order
-
-
-class MissionRunner:
-    """Sends each mission's goals on /goal_pose, the next once /lrm/mission/status says ``reached``."""
-
-    def __init__(self, node, missions: dict, places: dict, world_frame: str = "map"):
-        from geometry_msgs.msg import PoseStamped
-        from nav_msgs.msg import Odometry
-        from std_msgs.msg import String
-
-        from lrm_nav.io.ros import LIVE_QOS
-
-        self.node = node
-        self.missions = missions
-        self.places = places
-        self.world_frame = world_frame
-        self.goal_pub = node.create_publisher(PoseStamped, "/goal_pose", 10)
-        self.status: list = []
-        self.pose = None
-        node.create_subscription(String, "/lrm/mission/status", lambda m: self.status.append(json.loads(m.data)),
-                                 LIVE_QOS)
-        node.create_subscription(Odometry, "/odom", self._on_odom, 10)
-        self._msg_type = PoseStamped
-
-    def _on_odom(self, msg) -> None:
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        self.pose = (time.monotonic(), p.x, p.y, math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
-
-    def point(self, goal) -> tuple:
-        if isinstance(goal, str):
-            if goal not in self.places:
-                raise KeyError(f"mission goal {goal!r} is not a known place ({', '.join(sorted(self.places))})")
-            return tuple(self.places[goal])
-        return float(goal[0]), float(goal[1])
-
-    def _send(self, x: float, y: float) -> None:
-        msg = self._msg_type()
-        msg.header.frame_id = self.world_frame
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-        msg.pose.orientation.w = 1.0
-        self.goal_pub.publish(msg)
-
-    # Seconds between progress lines (distance to the goal) while a mission runs.
-    PROGRESS_PERIOD = 10.0
-
-    def run(self, name: str, should_stop, on_progress=print) -> MissionResult:
-        mission = self.missions[name]
-        goals = [self.point(g) for g in mission["goals"]]
-        start = time.monotonic()
-        deadline = start + float(mission.get("timeout", 300.0))
-        result = MissionResult(name, False, "", start, start, goals=goals)
-        for i, (gx, gy) in enumerate(goals):
-            self.status.clear()
-            seen = 0  # statuses looked through for recovery steps
-            sent_at = 0.0
-            on_progress(f"mission {name}: goal {i + 1}/{len(goals)} -> ({gx:.1f}, {gy:.1f})")
-            told_at = time.monotonic()
-            while True:
-                now = time.monotonic()
-                if self.pose is not None and now - told_at >= self.PROGRESS_PERIOD:
-                    told_at = now
-                    latest = self.status[-1] if self.status else {}
-                    on_progress(f"mission {name}: goal {i + 1}/{len(goals)}, "
-                                f"{math.hypot(gx - self.pose[1], gy - self.pose[2]):.1f} m to go, {now - start:.0f} s "
-                                f"in ({latest.get('reason', 'no status yet')})")
-                if self.pose is not None and (not result.path or now - result.path[-1][0] >= 0.1):
-                    result.path.append(self.pose)
-                if should_stop():
-                    result.reason = "stopped"
-                    result.ended = now
-                    return result
-                # Every recovery step the controller takes is said once, so no stop goes unexplained.
-                while seen < len(self.status):
-                    status = self.status[seen]
-                    seen += 1
-                    if status.get("state") == "stalled" and (not result.recoveries or
-                                                            result.recoveries[-1] != status["reason"]):
-                        result.recoveries.append(status["reason"])
-                        on_progress(f"mission {name}: goal {i + 1}/{len(goals)}: {status['reason']}")
-                if seen > 1:  # looked through: only the newest is needed from here on (a bound on a long goal)
-                    del self.status[:seen - 1]
-                    seen = 1
-                if now > deadline:
-                    last = self.status[-1]["reason"] if self.status else "no status from the controller"
-                    result.reason = f"timed out after {mission.get('timeout')} s (last status: {last})"
-                    result.ended = now
-                    return result
-                latest = self.status[-1] if self.status else None
-                if latest is None or latest.get("goal") is None or \
-                        math.hypot(latest["goal"][0] - gx, latest["goal"][1] - gy) > 1e-3:
-                    if now - sent_at > 1.0:  # resend until the controller has taken it
-                        self._send(gx, gy)
-                        sent_at = now
-                elif latest["state"] == "reached":
-                    result.goals_reached += 1
-                    break
-                elif latest["state"] == "aborted":
-                    result.reason = f"aborted: {latest['reason']}"
-                    result.ended = now
-                    return result
-                time.sleep(0.05)
-        result.reached = True
-        result.reason = "all goals reached"
-        result.ended = time.monotonic()
-        return result
 
 
 class Bringup:
@@ -200,7 +79,7 @@ class Bringup:
 def enclave_args(name: str, env) -> list:
     """``--enclave /lrm_nav/<name>`` when SROS2 is on (``ROS_SECURITY_ENABLE=true``): each node runs as its
     enclave of config/sros2_policy.xml (scripts/sros2_keystore makes them)."""
-    from lrm_nav.sros2_policy import enclave
+    from lrm_nav.executables import enclave
 
     return ["--enclave", enclave(name)] if env.get("ROS_SECURITY_ENABLE", "").lower() == "true" else []
 
@@ -220,42 +99,6 @@ def places_of(spec: dict) -> dict:
     return {k: tuple(v) for k, v in places.items()}
 
 
-class Chaos:
-    """Kills a random layer node (or the safety monitor) every ``period`` (min, max) seconds, as a crash
-    would; the lifecycle manager must stop the chair, restart the node and drive on. Without the monitor
-    nothing publishes /cmd_vel, so the base's watchdog stops the chair even before the manager acts."""
-
-    LAYERS = ("slope_layer", "static_layer", "terrain_layer", "dynamic_layer", "safety_monitor")
-
-    def __init__(self, manager, period=(8.0, 15.0), seed=0, say=print):
-        import random
-
-        self.manager = manager
-        self.period = period
-        self.rng = random.Random(seed)
-        self.say = say
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-
-    def _run(self) -> None:
-        while not self._stop.wait(self.rng.uniform(*self.period)):
-            if self.manager.holding:
-                continue  # one outage at a time: each stop is then one kill's
-            layers = [n for n, p in self.manager.procs.items() if p.name in self.LAYERS and p.alive()]
-            if not layers:
-                continue
-            name = self.rng.choice(layers)
-            self.say(f"chaos: killing {name}")
-            self.manager.procs[name].kill()
-
-
 def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, chaos: bool = False,
         chaos_seed: int = 0, outages: list | None = None, plan=None, watcher_factory=None,
         chaos_period=(8.0, 15.0)) -> tuple[int, list]:
@@ -270,7 +113,7 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, cha
     ``watcher_factory(node, manager)``, once the graph is up, returns something to ``close()`` at the end
     (the soak's sampler)."""
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.lifecycle_manager import LifecycleManager
+    from lrm_nav.orchestration.lifecycle_manager import LifecycleManager
 
     spec_path = Path(spec_path)
     spec = yaml.safe_load(spec_path.read_text())
@@ -304,7 +147,7 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, cha
         else:
             manager.start_watching()
             if chaos:
-                monkey = Chaos(manager, period=chaos_period, seed=chaos_seed, say=say)
+                monkey = Chaos(manager, period=chaos_period, random_seed=chaos_seed, say=say)
                 monkey.start()
         if code == 0 and watcher_factory is not None:
             watcher = watcher_factory(harness.node, manager)

@@ -17,7 +17,7 @@ import threading
 import time
 from pathlib import Path
 
-from lrm_nav.dds import frame_publisher_env, publishes_frames
+from lrm_nav.orchestration.dds import frame_publisher_env, publishes_frames
 
 
 def executable(name: str) -> str:
@@ -52,7 +52,7 @@ class NodeProcess:
         args += list(ros_args or [])
         self.args = args
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
-        if publishes_frames(name):  # camera frames need a larger shared-memory segment (lrm_nav.dds)
+        if publishes_frames(name):  # camera frames need a larger shared-memory segment (lrm_nav.orchestration.dds)
             self.env = frame_publisher_env(self.env)
         self.log_path = Path(log_path) if log_path else None
         self.proc: subprocess.Popen | None = None

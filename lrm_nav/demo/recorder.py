@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from lrm_nav.core.grid import GridGeometry, resample
+from lrm_nav.core.mission import stall_count
 
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
 CAMERA_EVERY = 5  # one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
@@ -151,7 +152,8 @@ class MissionRecorder:
             **{key: now - then for key, now, then in zip(("structure_contacts", "chair_into_person", "person_into_chair"),
                                                          self.contacts_by, self._contacts_by0)},
             **comfort_of(self.speeds), "safety_stops": self.safety_stops,
-            "stalls": stall_count(result.recoveries), "recoveries": list(result.recoveries), "reason": result.reason})
+            "stalls": stall_count(result.recoveries), "recoveries": [step.reason for step in result.recoveries],
+            "reason": result.reason})
         if self.pictures:
             self.images.append((result.name, {k: v.copy() for k, v in self.mosaic.items()}, path, list(result.goals)))
 
@@ -201,12 +203,3 @@ def mission_picture(path: Path, name: str, mosaic: dict, site: GridGeometry, wal
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
-
-
-def stall_count(recoveries) -> int:
-    """How many recovery sequences a mission's recovery steps ("stalled (...): recovery N: step") belong
-    to: one more each time the sequence number changes."""
-    import re
-
-    numbers = [m.group(1) for m in (re.search(r"recovery (\d+):", r) for r in recoveries) if m]
-    return sum(1 for i, n in enumerate(numbers) if i == 0 or n != numbers[i - 1])

@@ -11,7 +11,7 @@ from pathlib import Path
 from lrm_nav.core.settings import CameraMount, parameters
 from lrm_nav.executables import EXECUTABLES, QOS, SERVICES, TOPICS, settings_class
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "INTERFACES.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "INTERFACES.md"
 
 # What each executable is, in a line.
 WHAT = {

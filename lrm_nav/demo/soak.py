@@ -17,6 +17,8 @@ import threading
 import time
 from pathlib import Path
 
+from lrm_nav.core.mission import MissionOutcome, stall_count
+
 SAMPLE_PERIOD = 10.0  # s between samples
 MAX_SAMPLES = 8640  # per series: a day at 10 s; past it every other sample is dropped (the bound)
 RATE_TOPICS = ("/lrm/risk/slope", "/lrm/risk/terrain", "/lrm/risk/static", "/lrm/risk/dynamic", "/lrm/risk/fused",
@@ -89,12 +91,10 @@ class SoakPlan:
         return f"soak {len(self.missions) + 1}: {here} -> {to}", {"goals": goals, "timeout": timeout}
 
     def done(self, result) -> None:
-        from lrm_nav.recorder import stall_count
-
         here, to, started = self._current
-        outcome = ("reached" if result.reached else
-                   "timeout" if result.reason.startswith("timed out") else "aborted")
-        entry = {"from": here, "to": to, "outcome": outcome, "reason": result.reason,
+        # The contract's three outcomes: a mission stopped by Ctrl-C or a lost node is an abort, with its reason.
+        outcome = MissionOutcome.ABORTED if result.outcome is MissionOutcome.STOPPED else result.outcome
+        entry = {"from": here, "to": to, "outcome": outcome.value, "reason": result.reason,
                  "time_s": round(result.ended - result.started, 1), "started_s": round(started, 1),
                  "stalls": stall_count(result.recoveries), "recoveries": len(result.recoveries)}
         if self.recorder is not None and self.recorder.rows:

@@ -17,7 +17,7 @@ import numpy as np
 from lrm_nav.core.fused_map import LAYER_NAMES, FusionSettings, RiskFuser
 from lrm_nav.core.fusion import FUSION_METHODS, FusionRule, to_risk_percent
 from lrm_nav.core.grid import GridGeometry, resample
-from lrm_nav.viz import panel, risk_tile, write_png
+from lrm_nav.demo.viz import panel, risk_tile, write_png
 
 CHAIR = (0.0, 0.0)
 

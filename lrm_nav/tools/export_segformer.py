@@ -22,9 +22,9 @@ def agreement(a: list, b: list) -> float:
     return float(np.mean([np.mean(x == y) for x, y in zip(a, b)]))
 
 
-def sample_images(n: int = 2, seed: int = 0) -> list:
+def sample_images(n: int = 2, image_seed: int = 0) -> list:
     """Camera-sized sample frames: smooth colour fields with edges, closer to a photo than noise."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(image_seed)
     h, w = 480, 640
     v, u = np.mgrid[0:h, 0:w] / np.array([h, w]).reshape(2, 1, 1)
     images = []

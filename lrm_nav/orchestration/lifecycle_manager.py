@@ -15,9 +15,8 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
-# Bring-up order by role; a node not named here comes last.
-ORDER = {"slope_layer": 0, "static_layer": 0, "terrain_layer": 0, "dynamic_layer": 0, "risk_fusion": 1,
-         "safety_monitor": 2, "mppi_controller": 2, "q500m_base": 3, "field_sim": 3, "bag_replay": 4}
+from lrm_nav.executables import BRINGUP_ORDER
+
 CONTROLLER = "mppi_controller"
 
 
@@ -126,7 +125,7 @@ class LifecycleManager:
     # Bring-up and watching ---------------------------------------------------------------------------------
     def bring_up(self) -> bool:
         """Every node active, in order; False (and ``failed`` says why) when one cannot be."""
-        for name in sorted(self.procs, key=lambda n: ORDER.get(self.procs[n].name, 9)):
+        for name in sorted(self.procs, key=lambda n: BRINGUP_ORDER.get(self.procs[n].name, 9)):
             why = self.bring_to(name, "active")
             if why is not None:
                 self.failed = f"{name} {why}"

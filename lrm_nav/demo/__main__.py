@@ -1,0 +1,3 @@
+from lrm_nav.demo.cli import main
+
+raise SystemExit(main())

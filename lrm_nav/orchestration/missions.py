@@ -1,0 +1,141 @@
+"""The missions a bring-up runs: goals sent on ``/goal_pose`` one after another, each followed on
+``/lrm/mission/status`` (``core.mission.MissionStatus``) until reached, aborted or out of time."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from lrm_nav.core.mission import MissionOutcome, MissionState, MissionStatus, RecoveryStep
+
+
+@dataclass
+class MissionResult:
+    name: str
+    outcome: MissionOutcome
+    reason: str
+    started: float
+    ended: float
+    goals_reached: int = 0
+    path: list = field(default_factory=list)  # (t, x, y, yaw)
+    goals: list = field(default_factory=list)  # (x, y) of each goal
+    recoveries: list = field(default_factory=list)  # RecoveryStep, each step the controller reported, in order
+
+    @property
+    def reached(self) -> bool:
+        return self.outcome is MissionOutcome.REACHED
+
+    def end(self, outcome: MissionOutcome, reason: str) -> MissionResult:
+        self.outcome, self.reason, self.ended = outcome, reason, time.monotonic()
+        return self
+
+
+class MissionRunner:
+    """Sends each mission's goals on /goal_pose, the next once /lrm/mission/status says ``reached``."""
+
+    def __init__(self, node, missions: dict, places: dict, world_frame: str):
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry
+        from std_msgs.msg import String
+
+        from lrm_nav.io.ros import LIVE_QOS
+
+        self.node = node
+        self.missions = missions
+        self.places = places
+        self.world_frame = world_frame
+        self.goal_pub = node.create_publisher(PoseStamped, "/goal_pose", 10)
+        self.status: list[MissionStatus] = []  # heard since the current goal was sent, looked through, newest last
+        self.pose = None
+        node.create_subscription(String, "/lrm/mission/status", self._on_status, LIVE_QOS)
+        node.create_subscription(Odometry, "/odom", self._on_odom, 10)
+        self._msg_type = PoseStamped
+
+    def _on_status(self, msg) -> None:
+        try:
+            self.status.append(MissionStatus.from_json(msg.data))
+        except ValueError as err:
+            self.node.get_logger().warning(str(err), throttle_duration_sec=10.0)
+
+    def _on_odom(self, msg) -> None:
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        self.pose = (time.monotonic(), p.x, p.y, math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
+
+    def point(self, goal) -> tuple:
+        if isinstance(goal, str):
+            if goal not in self.places:
+                raise KeyError(f"mission goal {goal!r} is not a known place ({', '.join(sorted(self.places))})")
+            return tuple(self.places[goal])
+        return float(goal[0]), float(goal[1])
+
+    def _send(self, x: float, y: float) -> None:
+        msg = self._msg_type()
+        msg.header.frame_id = self.world_frame
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+        msg.pose.orientation.w = 1.0
+        self.goal_pub.publish(msg)
+
+    # Seconds between progress lines (distance to the goal) while a mission runs.
+    PROGRESS_PERIOD = 10.0
+
+    def run(self, name: str, should_stop, on_progress=print) -> MissionResult:
+        mission = self.missions[name]
+        goals = [self.point(g) for g in mission["goals"]]
+        start = time.monotonic()
+        deadline = start + float(mission.get("timeout", 300.0))
+        result = MissionResult(name, MissionOutcome.STOPPED, "", start, start, goals=goals)
+        for i, goal in enumerate(goals):
+            label = f"mission {name}: goal {i + 1}/{len(goals)}"
+            ended = self._drive_to(goal, label, result, deadline, mission.get("timeout"), should_stop, on_progress)
+            if ended is not None:
+                return ended
+            result.goals_reached += 1
+        return result.end(MissionOutcome.REACHED, "all goals reached")
+
+    def _drive_to(self, goal, label: str, result: MissionResult, deadline: float, timeout, should_stop,
+                  on_progress) -> MissionResult | None:
+        """Send ``goal`` until the controller has it and follow its status; None once reached, else the
+        ended ``result``."""
+        gx, gy = goal
+        self.status.clear()
+        sent_at = 0.0
+        on_progress(f"{label} -> ({gx:.1f}, {gy:.1f})")
+        told_at = time.monotonic()
+        while True:
+            now = time.monotonic()
+            latest = self._look_through(label, result, on_progress)
+            if self.pose is not None and now - told_at >= self.PROGRESS_PERIOD:
+                told_at = now
+                on_progress(f"{label}, {math.hypot(gx - self.pose[1], gy - self.pose[2]):.1f} m to go, "
+                            f"{now - result.started:.0f} s in ({latest.reason if latest else 'no status yet'})")
+            if self.pose is not None and (not result.path or now - result.path[-1][0] >= 0.1):
+                result.path.append(self.pose)
+            if should_stop():
+                return result.end(MissionOutcome.STOPPED, "stopped")
+            if now > deadline:
+                last = latest.reason if latest else "no status from the controller"
+                return result.end(MissionOutcome.TIMEOUT, f"timed out after {timeout} s (last status: {last})")
+            if latest is None or latest.goal is None or math.hypot(latest.goal[0] - gx, latest.goal[1] - gy) > 1e-3:
+                if now - sent_at > 1.0:  # resend until the controller has taken it
+                    self._send(gx, gy)
+                    sent_at = now
+            elif latest.state is MissionState.REACHED:
+                return None
+            elif latest.state is MissionState.ABORTED:
+                return result.end(MissionOutcome.ABORTED, f"aborted: {latest.reason}")
+            time.sleep(0.05)
+
+    def _look_through(self, label: str, result: MissionResult, on_progress) -> MissionStatus | None:
+        """Every recovery step in the statuses heard since the last look, said once (so no stop goes
+        unexplained); keeps only the newest status (a bound on a long goal) and returns it."""
+        heard = len(self.status)
+        for status in self.status[:heard]:
+            step = RecoveryStep(status.recovery, status.reason)
+            if status.state is MissionState.STALLED and (not result.recoveries or result.recoveries[-1] != step):
+                result.recoveries.append(step)
+                on_progress(f"{label}: {status.reason}")
+        if heard > 1:
+            del self.status[:heard - 1]
+        return self.status[-1] if self.status else None
