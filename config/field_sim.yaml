@@ -1,16 +1,34 @@
 # field_sim: the simulated field hospital with the fake Q500M and its seat-rail RGB-D cameras.
 # Start it with config/camera_rig.yaml (the cameras) and config/q500m_envelope.yaml (the chair) after it.
+# Generated (python -m lrm_nav.tools.params_files): the values set here differ from their defaults;
+# every other parameter is listed commented out with its default (docs/INTERFACES.md has them all).
 field_sim:
   ros__parameters:
-    world_frame: map
-    layout: ""              # empty: config/field_hospital.yaml
-    seed: 0
-    rho: 1.0
-    start: triage           # a place of the layout (or set initial_pose [x, y, yaw])
-    camera_width: 64        # low for CPU-only runs; 640 x 480 for recorded bags
+    camera_width: 64
     camera_height: 48
-    camera_hfov_deg: 90.0
-    camera_rate: 5.0
-    max_range: 10.0
-    mass: 250.0
-    odom_rate: 50.0
+    # autostart: true  # configure and activate at start; false: wait for <node>/change_state
+    # world_frame: "map"  # fixed frame of every grid and pose; other frames are refused
+    # layout: ""  # the site's layout YAML; empty: the package's config/field_hospital.yaml
+    # seed: 0  # the trial: terrain patches, slope patches and people are drawn from it
+    # rho: 1.0  # hazard density: scales the patch counts (the paper's 1.0, 1.5, 2.0)
+    # start: "triage"  # where the chair starts: a place of the layout (unless initial_pose is set)
+    # initial_pose: [.nan, .nan, 0.0]  # [m, m, rad] the chair's start x, y, yaw; NaN x: the place 'start'
+    # cameras: ["camera"]  # camera namespaces, as the Orbbec / RealSense drivers publish; set in camera_rig.yaml
+    # camera_hfov_deg: 90.0  # [deg] horizontal field of view (the Gemini 336L's depth: about 90)
+    # camera_rate: 5.0  # [Hz] frames per second
+    # max_range: 10.0  # [m] farthest depth return
+    # max_speed: 0.8  # [m/s] top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]; set in q500m_envelope.yaml
+    # max_reverse_speed: 0.3  # [m/s] top reverse speed [C]; set in q500m_envelope.yaml
+    # max_yaw_rate: 0.8  # [rad/s] top yaw rate [C]; set in q500m_envelope.yaml
+    # max_accel: 0.5  # [m/s^2] acceleration, comfortable for a seated patient [C]; set in q500m_envelope.yaml
+    # max_yaw_accel: 1.0  # [rad/s^2] yaw acceleration [C]; set in q500m_envelope.yaml
+    # max_decel: 1.0  # [m/s^2] braking, as on a watchdog stop [C]; set in q500m_envelope.yaml
+    # max_jerk: 2.0  # [m/s^3] rate of change of acceleration in normal driving [C]; set in q500m_envelope.yaml
+    # emergency_decel: 2.0  # [m/s^2] braking on an emergency stop [C]; set in q500m_envelope.yaml
+    # cmd_timeout: 0.5  # [s] without a command for this long the chair brakes to a stop; set in q500m_envelope.yaml
+    # allowed_cmd_publishers: ["safety_monitor"]  # the only nodes whose /cmd_vel the chair obeys; any other publisher on it stops the chair until it is gone (name a staff teleop node here to allow it)
+    # odom_rate: 50.0  # [Hz] /odom messages (and simulation steps) per second
+    # mass: 250.0  # [kg] the fake chair's mass: chair with batteries about 150 kg plus a 100 kg patient
+    # crowd.attentive_fraction: 0.5  # [0..1] share of the people who notice the chair, wait for it and give way; the rest steer round it late or not at all
+    # crowd.yield_distance: 2.0  # [m] an attentive person waits while the chair is this close ahead
+    # crowd.max_wait: 4.0  # [s] ... for at most this long, then walks round it

@@ -1,11 +1,24 @@
 # q500m_base: the Quickie Q500M base driver. Give config/q500m_envelope.yaml (the envelope) after this file.
+# Generated (python -m lrm_nav.tools.params_files): the values set here differ from their defaults;
+# every other parameter is listed commented out with its default (docs/INTERFACES.md has them all).
 q500m_base:
-  ros__parameters:
-    backend: fake             # fake: the pymunk chair; luci: the LUCI payload (needs luci_messages)
-    initial_pose: [0.0, 0.0, 0.0]
-    scenario: ""              # the fake base's world (obstacles, terrain, hills); empty: open flat ground
-    world_frame: map
-    base_frame: base_link
-    mass: 250.0               # kg: chair with batteries about 150 [M, approximate] plus a 100 kg patient [C]
-    odom_rate: 50.0
-    use_stamped_cmd_vel: false
+  ros__parameters: {}
+    # autostart: true  # configure and activate at start; false: wait for <node>/change_state
+    # world_frame: "map"  # fixed frame of every grid and pose; other frames are refused
+    # backend: "fake"  # fake: the pymunk chair; luci: the LUCI payload (needs luci_messages)
+    # initial_pose: [0.0, 0.0, 0.0]  # [m, m, rad] the fake chair's start: x, y, yaw
+    # scenario: ""  # the fake base's world file (obstacles, terrain, hills); empty: open flat ground
+    # max_speed: 0.8  # [m/s] top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]; set in q500m_envelope.yaml
+    # max_reverse_speed: 0.3  # [m/s] top reverse speed [C]; set in q500m_envelope.yaml
+    # max_yaw_rate: 0.8  # [rad/s] top yaw rate [C]; set in q500m_envelope.yaml
+    # max_accel: 0.5  # [m/s^2] acceleration, comfortable for a seated patient [C]; set in q500m_envelope.yaml
+    # max_yaw_accel: 1.0  # [rad/s^2] yaw acceleration [C]; set in q500m_envelope.yaml
+    # max_decel: 1.0  # [m/s^2] braking, as on a watchdog stop [C]; set in q500m_envelope.yaml
+    # max_jerk: 2.0  # [m/s^3] rate of change of acceleration in normal driving [C]; set in q500m_envelope.yaml
+    # emergency_decel: 2.0  # [m/s^2] braking on an emergency stop [C]; set in q500m_envelope.yaml
+    # cmd_timeout: 0.5  # [s] without a command for this long the chair brakes to a stop; set in q500m_envelope.yaml
+    # allowed_cmd_publishers: ["safety_monitor"]  # the only nodes whose /cmd_vel the chair obeys; any other publisher on it stops the chair until it is gone (name a staff teleop node here to allow it)
+    # odom_rate: 50.0  # [Hz] /odom messages (and simulation steps) per second
+    # mass: 250.0  # [kg] the fake chair's mass: chair with batteries about 150 kg plus a 100 kg patient
+    # base_frame: "base_link"  # child frame of /odom
+    # use_stamped_cmd_vel: false  # /cmd_vel as geometry_msgs/TwistStamped instead of Twist

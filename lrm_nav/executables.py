@@ -46,9 +46,13 @@ def console_scripts() -> list:
     return [f"{name} = lrm_nav.nodes.{name}:main" for name in EXECUTABLES] + [BRINGUP_SCRIPT]
 
 
+# Each executable's own params file in config/, where it is not ``<name>.yaml``.
+OWN_FILES = {"q500m_base": "q500m.yaml"}
+
+
 def params_file(executable: str) -> str:
     """The executable's own params file in config/ (the shared hardware files come after it)."""
-    return f"{executable}.yaml"
+    return OWN_FILES.get(executable, f"{executable}.yaml")
 
 
 ENCLAVE_ROOT = "/lrm_nav"

@@ -41,11 +41,11 @@ def layer(module: str) -> str:
 
 
 # Who may import whom inside the package. core: nothing else (pure numpy, no ROS). io: the core (ROS
-# messages, files, models). sim: the core, and io's file writers for the world's files (no ROS).
+# messages, files, models) and the registry. sim: the core, and io's file writers for the world's files (no ROS).
 # nodes: core, io, sim and the registry, never another node. orchestration (bring-up, missions, chaos,
 # lifecycle manager, processes, DDS): core, io and the registry, never a node or the simulator. study:
 # core, io, sim (it drives the core pipeline, no processes). demo and tools: anything but a node's module.
-ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "sim", "io"},
+ALLOWED = {"core": {"core"}, "io": {"core", "io", "registry"}, "sim": {"core", "sim", "io"},
            "nodes": {"core", "io", "sim", "nodes", "registry"},
            "orchestration": {"core", "io", "orchestration", "registry"},
            "study": {"core", "io", "sim", "study", "registry"},

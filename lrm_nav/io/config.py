@@ -18,21 +18,14 @@ from pathlib import Path
 import yaml
 
 from lrm_nav.core.settings import SettingsError, from_flat, parameters
+from lrm_nav.executables import params_file
 from lrm_nav.io.paths import config_path
 
 # Files every node is given after its own, in this order (each a ``/**`` section).
 SHARED_FILES = ("camera_rig.yaml", "q500m_envelope.yaml")
-# Each executable's own params file in config/, where it is not ``<name>.yaml``.
-OWN_FILES = {"q500m_base": "q500m.yaml"}
-
-
-def own_file(node: str) -> str:
-    return OWN_FILES.get(node, f"{node}.yaml")
-
-
 def node_files(node: str, config_dir=None) -> list[Path]:
     """The params files ``node`` is started with: its own, then the shared ones."""
-    names = [own_file(node)] + list(SHARED_FILES)
+    names = [params_file(node)] + list(SHARED_FILES)
     if config_dir is None:
         return [config_path(n) for n in names]
     return [Path(config_dir) / n for n in names]

@@ -8,7 +8,8 @@ import yaml
 
 from lrm_nav.core.settings import SettingsError, parameters, to_flat
 from lrm_nav.executables import EXECUTABLES, settings_class
-from lrm_nav.io.config import SHARED_FILES, load_settings, load_stack, node_files, own_file
+from lrm_nav.executables import params_file as own_file
+from lrm_nav.io.config import SHARED_FILES, load_settings, load_stack, node_files
 from lrm_nav.io.paths import config_path
 
 CONFIG = Path(config_path("risk_fusion.yaml")).parent
@@ -26,7 +27,7 @@ def test_every_executable_has_a_params_file_whose_keys_are_its_parameters():
 
 def test_every_params_file_in_config_belongs_to_an_executable_or_is_shared():
     known = {own_file(e) for e in EXECUTABLES} | set(SHARED_FILES)
-    others = {"ade20k_costs.yaml", "field_hospital.yaml", "missions.yaml", "montecarlo.yaml", "mppi_paper.yaml",
+    others = {"ade20k_costs.yaml", "field_hospital.yaml", "missions.yaml", "montecarlo.yaml",
               "camera_rig_realsense.yaml", "camera_rig_orbbec.yaml"}  # driver layouts, in place of camera_rig.yaml
     assert {p.name for p in CONFIG.glob("*.yaml")} == known | others
 
@@ -78,3 +79,22 @@ def test_node_files_are_the_own_file_then_the_shared_ones():
     assert [p.name for p in node_files("q500m_base")] == ["q500m.yaml", *SHARED_FILES]
     names = {p.name for p in parameters(settings_class("terrain_layer"))}
     assert "cameras" in names
+
+
+@pytest.mark.parametrize("executable", sorted(EXECUTABLES))
+def test_a_params_file_sets_only_what_differs_from_the_defaults_and_is_current(executable):
+    # A default lives in its settings field alone: a YAML value equal to it would keep the old value when
+    # the code's default changes. The files are generated (lrm_nav.tools.params_files), the rest listed as comments.
+    from lrm_nav.tools.params_files import render, restated
+
+    assert restated(executable) == [], f"config/{own_file(executable)} restates defaults"
+    assert (CONFIG / own_file(executable)).read_text() == render(executable), \
+        f"config/{own_file(executable)} is out of date: run python -m lrm_nav.tools.params_files"
+
+
+def test_restating_a_default_is_caught(tmp_path):
+    from lrm_nav.tools.params_files import restated
+
+    (tmp_path / "risk_fusion.yaml").write_text("risk_fusion:\n  ros__parameters:\n    rate: 10\n    method: max\n"
+                                               "    required_layers: [slope, terrain, static, dynamic]\n")
+    assert restated("risk_fusion", tmp_path) == ["rate", "required_layers"]  # 10 is 10.0; a list is the tuple

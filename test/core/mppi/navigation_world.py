@@ -33,15 +33,20 @@ def outline_hits_lethal(mu, pose, footprint=Footprint.q500m()):
     return bool((mu[row, col] >= 1.0).any())
 
 
+# The paper's MPPI (Genua et al., Sec. IV-B), unchanged: K = 1000 rollouts, H = 40 steps of 0.1 s,
+# sigma_v 0.2 m/s, sigma_w 0.1 rad/s, temperature 0.4, lambda_term 12, lambda_hdg 0.5. With the global
+# route leading it, these pass every controller test, so they are our defaults too (a test says so).
+PAPER_MPPI = {"samples": 1000, "horizon": 40, "dt": 0.1, "sigma_v": 0.2, "sigma_w": 0.1, "temperature": 0.4,
+              "risk.weight": 1.0, "terminal.weight": 12.0, "heading.weight": 0.5}
+
+
 def paper_settings() -> ControllerSettings:
-    """The controller as shipped, with the paper's MPPI values (config/mppi_paper.yaml) on top, through the
-    same loader the node's params files and the study go through."""
+    """The controller as shipped, with the paper's MPPI values on top, through the same loader the node's
+    params files and the study go through."""
     from lrm_nav.core.stack import MPPIControllerSettings
     from lrm_nav.io.config import load_settings
-    from lrm_nav.io.paths import config_path
 
-    files = [config_path("mppi_controller.yaml"), config_path("mppi_paper.yaml")]
-    return load_settings(MPPIControllerSettings, "mppi_controller", files).controller
+    return load_settings(MPPIControllerSettings, "mppi_controller", overrides=PAPER_MPPI).controller
 
 
 def drive(mu, goal, settings=None, start=(0.0, 0.0, 0.0), steps=400, precomputed=False):

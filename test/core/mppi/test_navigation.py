@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from navigation_world import drive, fill, outline_hits_lethal, world_grid
+from navigation_world import PAPER_MPPI, drive, fill, outline_hits_lethal, world_grid
 
 from lrm_nav.core.mppi.controller import State
 
@@ -61,16 +61,13 @@ def test_a_gap_narrower_than_the_chair_stops_it_instead_of_squeezing_through():
     assert any(d.state is State.BLOCKED or d.command == (0.0, 0.0) for d in decisions[-10:])
 
 
-def test_the_shipped_configs_hold_the_paper_values():
-    import yaml
+def test_the_shipped_controller_runs_the_papers_mppi():
+    from lrm_nav.core.settings import to_flat
+    from lrm_nav.core.stack import MPPIControllerSettings
+    from lrm_nav.io.config import load_settings
 
-    from lrm_nav.io.paths import config_path
-
-    paper = yaml.safe_load(config_path("mppi_paper.yaml").read_text())["mppi_controller"]["ros__parameters"]
-    ours = yaml.safe_load(config_path("mppi_controller.yaml").read_text())["mppi_controller"]["ros__parameters"]
-    assert paper == {"samples": 1000, "horizon": 40, "dt": 0.1, "sigma_v": 0.2, "sigma_w": 0.1, "temperature": 0.4,
-                     "risk.weight": 1.0, "terminal.weight": 12.0, "heading.weight": 0.5}
-    assert {k: ours[k] for k in paper} == paper
+    shipped = to_flat(load_settings(MPPIControllerSettings, "mppi_controller"))
+    assert {k: shipped[k] for k in PAPER_MPPI} == PAPER_MPPI
 
 
 def test_a_chair_that_finds_itself_too_close_backs_out_instead_of_freezing():
