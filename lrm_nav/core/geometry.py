@@ -85,6 +85,21 @@ def points_in_polygon(polygon, x, y) -> np.ndarray:
     return out.reshape(x.shape)
 
 
+def wrap_angle(a):
+    """Angles (a float or an array) wrapped to [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rad) of a quaternion, REP 103 z-up."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation by ``yaw`` about z."""
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
 def roll_pitch_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float, float]:
     """(roll, pitch) in rad of a rotation given as a quaternion (normalised here; any yaw): how far a body
     leans about its own x and y axes."""

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.geometry import wrap_angle
 from lrm_nav.core.camera import DepthRange, Intrinsics, Pose3, rig_cameras
 from lrm_nav.core.q500m import Q500M_OUTLINE, Envelope, TiltLimits
 from lrm_nav.core.settings import CameraRig, nested, setting
@@ -329,7 +330,7 @@ class SafetyMonitor:
         seen = np.zeros(len(xy), bool)
         for cx, cy, yaw, half in self.views.values():
             dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
-            bearing = np.abs((np.arctan2(dy, dx) - yaw + math.pi) % (2.0 * math.pi) - math.pi)
+            bearing = np.abs(wrap_angle(np.arctan2(dy, dx) - yaw))
             distance = np.hypot(dx, dy)
             seen |= (bearing <= half) & (distance >= depth.min_range) & (distance <= depth.max_range)
         return seen

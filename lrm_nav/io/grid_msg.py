@@ -14,6 +14,7 @@ import numpy as np
 from nav_msgs.msg import OccupancyGrid
 
 from lrm_nav.core.bounds import InputBounds, InputRefused
+from lrm_nav.core.geometry import quaternion_from_yaw, yaw_from_quaternion
 from lrm_nav.core.grid import GridGeometry, quantise_risk, risk_from_cells
 
 
@@ -27,16 +28,6 @@ class GridFrameError(GridMessageError):
 
 # The bounds a grid is held to when the caller gives none: INTERFACES.md's defaults.
 DEFAULT_BOUNDS = InputBounds()
-
-
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Yaw (rad) of a quaternion, REP 103 z-up."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation by ``yaw`` about z."""
-    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 def geometry_from_msg(msg: OccupancyGrid, bounds: InputBounds = DEFAULT_BOUNDS,

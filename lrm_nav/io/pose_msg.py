@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from lrm_nav.core.bounds import InputBounds, InputRefused
-from lrm_nav.core.geometry import roll_pitch_from_quaternion
-from lrm_nav.io.grid_msg import yaw_from_quaternion
+from lrm_nav.core.geometry import roll_pitch_from_quaternion, yaw_from_quaternion
 
 
 class PoseMessageError(InputRefused):

@@ -19,10 +19,10 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
 from lrm_nav.core.bounds import InputRefused
+from lrm_nav.core.geometry import quaternion_from_yaw
 from lrm_nav.core.mission import MissionState, MissionStatus
 from lrm_nav.core.mppi.controller import NavigationController, State
 from lrm_nav.core.stack import MPPIControllerSettings
-from lrm_nav.io.grid_msg import quaternion_from_yaw
 from lrm_nav.io.inputs import InputGuard
 from lrm_nav.io.pose_msg import command_msg, goal_from_msg
 from lrm_nav.io.lifecycle import ManagedNode

@@ -7,6 +7,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from lrm_nav.core.geometry import yaw_from_quaternion
 from lrm_nav.core.mission import MissionOutcome, MissionState, MissionStatus, RecoveryStep
 
 
@@ -60,7 +61,7 @@ class MissionRunner:
 
     def _on_odom(self, msg) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        self.pose = (time.monotonic(), p.x, p.y, math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
+        self.pose = (time.monotonic(), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w))
 
     def point(self, goal) -> tuple:
         if isinstance(goal, str):

@@ -15,6 +15,7 @@ import numpy as np
 
 from lrm_nav.core.bounds import check_allocation, check_coordinates
 from lrm_nav.core.fusion import fuse
+from lrm_nav.core.geometry import wrap_angle
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mppi.costmap import FootprintCostMap
 from lrm_nav.core.mppi.critics import CriticsSettings
@@ -375,7 +376,7 @@ class NavigationController:
     def _route_flips(self) -> int:
         """How often a new route led off more than FLIP_ANGLE from the one before (homotopy changes)."""
         bearings = list(self._route_bearings)
-        turns = [abs((b - a + math.pi) % (2.0 * math.pi) - math.pi) for a, b in zip(bearings, bearings[1:])]
+        turns = [abs(wrap_angle(b - a)) for a, b in zip(bearings, bearings[1:])]
         return sum(1 for t in turns if t > self.FLIP_ANGLE)
 
     def _note(self, decision: Decision, in_clearance: bool, pose, velocity=(0.0, 0.0)) -> Decision:

@@ -19,13 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.geometry import wrap_angle
 from lrm_nav.core.mppi.costmap import IN_CLEARANCE, FootprintCostMap
 from lrm_nav.core.settings import nested, setting
-
-
-def wrap_angle(a):
-    """Angles wrapped to [-pi, pi)."""
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass

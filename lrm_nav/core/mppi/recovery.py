@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lrm_nav.core.geometry import wrap_angle
 from lrm_nav.core.mppi.costmap import FootprintCostMap
 from lrm_nav.core.mppi.models import rollout
 from lrm_nav.core.settings import setting
@@ -201,7 +202,7 @@ class Recovery:
         if route_heading is None or elapsed > s.behaviour_timeout:
             self._next(self.started + elapsed, None if route_heading is not None else "no route to turn to")
             return None
-        error = (route_heading - pose[2] + math.pi) % (2.0 * math.pi) - math.pi
+        error = wrap_angle(route_heading - pose[2])
         if abs(error) <= s.spin_tolerance:
             self._next(self.started + elapsed)
             return None
