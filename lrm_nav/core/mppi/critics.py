@@ -140,22 +140,24 @@ class Critic:
 
 
 class RiskCritic(Critic):
-    """sum_t mu over the footprint; for a chair already inside a clearance (the map changed under it), a
-    cost per metre of intrusion per step, so that it pays to get out."""
-
-    # Cost per metre of clearance intrusion per step (before the weight), so that a chair that is too
-    # close moves out.
-    INTRUSION = np.float32(200.0)
+    """sum_t mu over the footprint (up to the step that reaches the goal)."""
 
     def term(self, data: CriticData) -> np.ndarray:
         return (np.minimum(data.footprint, np.float32(1.0)) * data.running()).sum(axis=0)
 
-    def score(self, data: CriticData) -> np.ndarray:
-        cost = super().score(data)
-        if data.start_depth < 0.0:
-            return cost
-        # The way out of a clearance is a safety term: it counts whatever the critic's weight.
-        return cost + self.INTRUSION * np.maximum(data.footprint - IN_CLEARANCE, 0.0).sum(axis=0)
+
+# Cost per metre of clearance intrusion per step, for a chair already inside a clearance (the map changed
+# under it), so that it pays to get out.
+INTRUSION_COST = np.float32(200.0)
+
+
+def clearance_escape(data: CriticData) -> np.ndarray:
+    """The way out of a clearance: a safety step the optimizer adds after the critics, whatever the
+    ``critics`` list and their weights say (dropping ``risk`` must not drop it). Zero when the chair's
+    pose is clear."""
+    if data.start_depth < 0.0:
+        return np.zeros(data.x.shape[1], dtype=np.float32)
+    return INTRUSION_COST * np.maximum(data.footprint - IN_CLEARANCE, 0.0).sum(axis=0)
 
 
 class TerminalDistanceCritic(Critic):

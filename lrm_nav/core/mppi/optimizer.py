@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lrm_nav.core.mppi.costmap import OFF_MAP, FootprintCostMap
-from lrm_nav.core.mppi.critics import CriticData, CriticsSettings
+from lrm_nav.core.mppi.critics import CriticData, CriticsSettings, clearance_escape
 from lrm_nav.core.mppi.models import perturbed, rate_limit, rollout
 from lrm_nav.core.q500m import Envelope
 from lrm_nav.core.settings import check, setting
@@ -138,6 +138,7 @@ class MPPIOptimizer:
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
+        costs += clearance_escape(data)  # a safety step, not a critic: always on
         return costs, collision, data
 
     def optimize(self, state, current, costmap: FootprintCostMap, target, route=None,
