@@ -15,7 +15,7 @@ from lrm_nav.core.layers.slope import SlopeTiers
 from lrm_nav.core.layers.static import StaticSettings
 from lrm_nav.core.layers.terrain import TerrainSettings
 from lrm_nav.core.mppi.controller import ControllerSettings
-from lrm_nav.core.q500m import DriveSettings
+from lrm_nav.core.q500m import DriveSettings, Envelope
 from lrm_nav.core.safety import SafetySettings
 from lrm_nav.core.settings import CameraRig, nested, setting
 
@@ -168,10 +168,20 @@ class MPPIControllerSettings:
     controller: ControllerSettings = nested(ControllerSettings)
     rate: float = setting(10.0, "control cycles per second", "Hz")
     cmd_vel: CmdVelSettings = nested(CmdVelSettings)
+    # The chair's envelope (config/q500m_envelope.yaml): MPPI's limits default to it and may not exceed it.
+    envelope: Envelope = nested(Envelope)
 
     def validate(self) -> None:
         if not self.rate > 0.0:
             raise ValueError(f"rate must be positive, got {self.rate}")
+        mppi, e = self.controller.mppi, self.envelope
+        for mine, theirs, limit in (("v_max", "max_speed", e.max_speed), ("w_max", "max_yaw_rate", e.max_yaw_rate),
+                                    ("accel", "max_accel", e.max_accel), ("yaw_accel", "max_yaw_accel", e.max_yaw_accel),
+                                    ("-v_min", "max_reverse_speed", e.max_reverse_speed)):
+            value = -mppi.v_min if mine == "-v_min" else getattr(mppi, mine)
+            if value > limit + 1e-9:
+                raise ValueError(f"{mine.lstrip('-')} ({getattr(mppi, mine.lstrip('-'))}) is beyond the envelope's "
+                                 f"{theirs} ({limit}): MPPI would plan what the base then clamps")
 
 
 @dataclass(frozen=True)

@@ -98,3 +98,18 @@ def test_restating_a_default_is_caught(tmp_path):
     (tmp_path / "risk_fusion.yaml").write_text("risk_fusion:\n  ros__parameters:\n    rate: 10\n    method: max\n"
                                                "    required_layers: [slope, terrain, static, dynamic]\n")
     assert restated("risk_fusion", tmp_path) == ["rate", "required_layers"]  # 10 is 10.0; a list is the tuple
+
+
+def test_mppi_limits_follow_the_envelope_and_may_not_exceed_it():
+    from lrm_nav.core.settings import SettingsError
+    from lrm_nav.core.stack import MPPIControllerSettings
+
+    shipped = load_settings(MPPIControllerSettings, "mppi_controller")
+    e, mppi = shipped.envelope, shipped.controller.mppi
+    assert (mppi.v_max, mppi.w_max, mppi.accel, mppi.yaw_accel) == (e.max_speed, e.max_yaw_rate, e.max_accel,
+                                                                    e.max_yaw_accel)
+    # A deployment that slows the chair (the shared envelope file) must slow MPPI too: said, not clamped.
+    with pytest.raises(SettingsError, match="v_max .* beyond the envelope's max_speed"):
+        load_settings(MPPIControllerSettings, "mppi_controller", overrides={"max_speed": 0.6})
+    slowed = load_settings(MPPIControllerSettings, "mppi_controller", overrides={"max_speed": 0.6, "v_max": 0.6})
+    assert slowed.controller.mppi.v_max == 0.6
