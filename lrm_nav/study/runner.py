@@ -119,8 +119,11 @@ class TrialSetting:
 
 def trial_overrides(study: StudySettings, world: World, files) -> dict:
     """The study's overrides, then the trial's site (its files, its extent on the windows' lattice)."""
-    resolution = load_settings(RiskFusionSettings, "risk_fusion").fusion.window.resolution
-    return _merge(study.override_map(), site_overrides(world, files, resolution))
+    # The fused map's lattice as this study sets it (a swept resolution moves the site's lattice with it).
+    overrides = study.override_map()
+    resolution = load_settings(RiskFusionSettings, "risk_fusion",
+                               overrides=overrides.get("risk_fusion")).fusion.window.resolution
+    return _merge(overrides, site_overrides(world, files, resolution))
 
 
 @functools.lru_cache(maxsize=2)
@@ -183,8 +186,10 @@ def shortest_path_length(static: np.ndarray, geometry: GridGeometry, start, goal
 
 def run_stack(setting: TrialSetting, method: str) -> StackSettings:
     """The stack of a trial's run with ``method``: the shipped config, the study's and the trial's
-    overrides, and the method."""
-    return load_stack(overrides=_merge(setting.site, method_overrides(method)))
+    overrides, and the method; the command gate is that of the chair the study drives (field_sim's, as
+    in the demo), not q500m_base's."""
+    stack = load_stack(overrides=_merge(setting.site, method_overrides(method)))
+    return dataclasses.replace(stack, drive=setting.field.driver.drive)
 
 
 def run_trial(trial: Trial, method: str, study: StudySettings | None = None, keep_path: bool = False,

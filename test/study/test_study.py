@@ -151,3 +151,22 @@ def test_the_ground_truth_answer_of_a_real_trial():
     box = world.wall_boxes()[0]
     wall = ((box[0] + box[1]) / 2.0, (box[2] + box[3]) / 2.0)
     assert not trial_answer(world, trial.start, wall).reachable
+
+
+def test_a_swept_resolution_moves_the_sites_lattice_and_the_study_drives_field_sims_gate(tmp_path):
+    import dataclasses
+
+    from lrm_nav.sim.world import generate_world
+    from lrm_nav.sim.world_files import write_world
+    from lrm_nav.study.runner import freeze_overrides, load_study, run_stack, trial_overrides, trial_setting
+
+    world = generate_world(3, 1.0, LAYOUT)
+    files = write_world(world, tmp_path)
+    for resolution in (0.3, 0.25, 0.2):
+        study = dataclasses.replace(load_study(), overrides=freeze_overrides({"risk_fusion": {"resolution": resolution}}))
+        xmin, ymin = trial_overrides(study, world, files)["slope_layer"]["extent"][:2]
+        for corner in (xmin, ymin):  # on the fused map's lattice, whatever the resolution
+            assert abs(corner / resolution - round(corner / resolution)) < 1e-9, (resolution, corner)
+    trial = make_trials(1, [1.0], 0, LAYOUT)[0]
+    setting = trial_setting(trial, load_study())
+    assert run_stack(setting, "noisy_or").drive == setting.field.driver.drive
