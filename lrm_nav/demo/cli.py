@@ -18,6 +18,7 @@ import yaml
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.executables import DEMO_GRAPH, params_file
+from lrm_nav.sim.chair import Contact
 from lrm_nav.io.config import load_stack
 from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import WorldFiles, load_layout, method_overrides, site_extent, site_overrides, write_world
@@ -169,7 +170,7 @@ def main(argv=None) -> int:
     for r in rows:
         lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
                      f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} | "
-                     f"{r['structure_contacts']}, {r['chair_into_person']}, {r['person_into_chair']} | "
+                     f"{', '.join(str(r[kind.value]) for kind in Contact)} | "
                      f"{r['stalls']} | {r['safety_stops']} | {r['accel_peak']}, {r['accel_p95']} | "
                      f"{r['jerk_peak']}, {r['jerk_p95']} |")
     steps = [f"- {r['mission']}: {step}" for r in rows for step in r["recoveries"]]

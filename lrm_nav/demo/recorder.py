@@ -13,6 +13,7 @@ import numpy as np
 
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mission import stall_count
+from lrm_nav.sim.chair import Contact
 
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
 CAMERA_EVERY = 5  # one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
@@ -79,7 +80,7 @@ class MissionRecorder:
         self.walls = list(walls)
         self.mosaic = {name: np.full(site.shape, np.nan, dtype=np.float32) for name in LAYERS}
         self.contacts = 0
-        self.contacts_by = (0, 0, 0)  # structure, chair into person, person into chair
+        self.contacts_by = (0, 0, 0)  # /lrm/sim/contacts_by: events so far, in sim.chair.Contact's order
         self.clearance = math.inf
         self.pose = None
         self.fused_at_chair = 0.0
@@ -149,8 +150,7 @@ class MissionRecorder:
             "mission": result.name, "reached": result.reached, "time_s": round(result.ended - result.started, 1),
             "path_m": round(length, 2), "min_clearance_m": round(self.clearance, 2) if math.isfinite(self.clearance) else None,
             "peak_fused_risk": round(self.fused_at_chair, 2), "collisions": self.contacts - self._contacts0,
-            **{key: now - then for key, now, then in zip(("structure_contacts", "chair_into_person", "person_into_chair"),
-                                                         self.contacts_by, self._contacts_by0)},
+            **{kind.value: now - then for kind, now, then in zip(Contact, self.contacts_by, self._contacts_by0)},
             **comfort_of(self.speeds), "safety_stops": self.safety_stops,
             "stalls": stall_count(result.recoveries), "recoveries": [step.reason for step in result.recoveries],
             "reason": result.reason})

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from lrm_nav.core.mission import MissionOutcome, stall_count
+from lrm_nav.sim.chair import Contact
 
 SAMPLE_PERIOD = 10.0  # s between samples
 MAX_SAMPLES = 8640  # per series: a day at 10 s; past it every other sample is dropped (the bound)
@@ -99,8 +100,8 @@ class SoakPlan:
                  "stalls": stall_count(result.recoveries), "recoveries": len(result.recoveries)}
         if self.recorder is not None and self.recorder.rows:
             row = self.recorder.rows.pop()  # the recorder's measures of this mission, not kept there
-            entry.update({key: row[key] for key in ("path_m", "min_clearance_m", "structure_contacts",
-                                                   "chair_into_person", "person_into_chair", "safety_stops")})
+            entry.update({key: row[key] for key in ("path_m", "min_clearance_m", "safety_stops",
+                                                   *(kind.value for kind in Contact))})
         self.missions.append(entry)
         self.here = to if result.reached else None
 
@@ -193,7 +194,6 @@ def folder_mb(path) -> float:
 def soak_report(plan: SoakPlan, sampler: SoakSampler | None, contacts: tuple, logs, recording, restarts: dict,
                 outages: list) -> dict:
     """soak.json's content (INTERFACES.md, "The soak run"), plus restarts, outages and log size per node."""
-    structure, chair_into_person, person_into_chair = (list(contacts) + [0, 0, 0])[:3]
     logs = Path(logs)
     return {
         "minutes": plan.minutes,
@@ -201,8 +201,7 @@ def soak_report(plan: SoakPlan, sampler: SoakSampler | None, contacts: tuple, lo
         "nodes": sampler.nodes if sampler else {},
         "rates_hz": sampler.rates if sampler else {},
         "missions": plan.missions,
-        "contacts": {"structure": structure, "chair_into_person": chair_into_person,
-                     "person_into_chair": person_into_chair},
+        "contacts": {kind.value: int(n) for kind, n in zip(Contact, list(contacts) + [0] * len(Contact))},
         "disk_mb": {"logs": round(folder_mb(logs), 2), "recording": round(folder_mb(recording), 2)},
         "log_mb": {p.stem: round(p.stat().st_size / 1e6, 3) for p in sorted(logs.glob("*.log"))},
         "restarts": restarts,
@@ -282,12 +281,11 @@ def soak_markdown(report: dict, checked: dict, chaos: bool) -> str:
               "| # | from | to | outcome | time (s) | stalls | contacts (structure, chair into person, person into chair) "
               "| reason |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for i, m in enumerate(missions, 1):
-        contacts = f"{m.get('structure_contacts', '-')}, {m.get('chair_into_person', '-')}, {m.get('person_into_chair', '-')}"
+        contacts = ", ".join(str(m.get(kind.value, "-")) for kind in Contact)
         lines.append(f"| {i} | {m['from']} | {m['to']} | {m['outcome']} | {m['time_s']} | {m['stalls']} | {contacts} | "
                      f"{'' if m['outcome'] == 'reached' else m['reason']} |")
     c = report["contacts"]
-    lines += ["", f"Contacts: structure {c['structure']}, chair into person {c['chair_into_person']}, "
-              f"person into chair {c['person_into_chair']}.",
+    lines += ["", "Contacts: " + ", ".join(f"{kind.words} {c[kind.value]}" for kind in Contact) + ".",
               f"Disk: logs {report['disk_mb']['logs']:.1f} MB, recording {report['disk_mb']['recording']:.1f} MB.",
               f"Outages: {len(report['outages'])} (chair held until every node was active again)."]
     return "\n".join(lines) + "\n"

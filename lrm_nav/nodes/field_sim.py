@@ -25,6 +25,7 @@ from lrm_nav.io.pose_msg import imu_msg, odometry_msg
 from lrm_nav.io.lifecycle import ManagedNode
 from lrm_nav.io.ros import LIVE_QOS, NodeStartupError, run_node, verdict_level
 from lrm_nav.io.who_drives import BaseGuard
+from lrm_nav.sim.chair import Contact
 from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
 from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import load_layout
@@ -99,9 +100,7 @@ class FieldSimNode(ManagedNode):
         self.imu_pub.publish(imu_msg(msg.header.stamp, "base_link", quaternion))
         chair = self.sim.chair
         self.contacts_pub.publish(Int32(data=chair.contacts))
-        self.contacts_by_pub.publish(contacts_by_msg(chair.contacts_by["structure"],
-                                                     chair.person_contacts["chair into person"],
-                                                     chair.person_contacts["person into chair"]))
+        self.contacts_by_pub.publish(contacts_by_msg(chair.contact_counts()))
         self.clearance_pub.publish(Float32(data=self.sim.clearance()))
         self._odom = msg
 
@@ -127,13 +126,11 @@ class FieldSimNode(ManagedNode):
         self.people_pub.publish(people)
 
 
-CONTACT_KINDS = ("structure", "chair_into_person", "person_into_chair")
-
-
-def contacts_by_msg(structure: int, chair_into_person: int, person_into_chair: int) -> Int32MultiArray:
-    """Contact events so far by kind, the dimension's label naming them in order."""
-    msg = Int32MultiArray(data=[int(structure), int(chair_into_person), int(person_into_chair)])
-    msg.layout.dim = [MultiArrayDimension(label=",".join(CONTACT_KINDS), size=3, stride=3)]
+def contacts_by_msg(counts: dict) -> Int32MultiArray:
+    """Contact events so far by kind (sim.chair.Contact, in its order), the dimension's label naming them."""
+    msg = Int32MultiArray(data=[int(counts[kind]) for kind in Contact])
+    msg.layout.dim = [MultiArrayDimension(label=",".join(kind.value for kind in Contact), size=len(Contact),
+                                          stride=len(Contact))]
     return msg
 
 

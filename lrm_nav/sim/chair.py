@@ -9,6 +9,7 @@ obstacles, and every new contact is counted. Deterministic: no randomness, a fix
 from __future__ import annotations
 
 import math
+from enum import Enum
 
 import pymunk
 
@@ -18,6 +19,26 @@ from lrm_nav.sim.scenario import Scenario
 
 _DRIVER = BaseDriverSettings()  # the chair's mass defaults to the base driver's
 GRAVITY = 9.81
+
+
+class Contact(str, Enum):
+    """A contact by who moved into whom: the one spelling of the kinds that /lrm/sim/contacts_by (in this
+    order), the demo, the soak and the study's runs.csv (``column``) report."""
+
+    STRUCTURE = "structure"
+    CHAIR_INTO_PERSON = "chair_into_person"
+    PERSON_INTO_CHAIR = "person_into_chair"
+
+    @property
+    def column(self) -> str:
+        """The study's runs.csv column (INTERFACES.md)."""
+        return "structure_contacts" if self is Contact.STRUCTURE else f"contacts_{self.value}"
+
+    @property
+    def words(self) -> str:
+        return self.value.replace("_", " ")
+
+
 CHAIR = 1
 OBSTACLE = 2
 PERSON = 3
@@ -61,7 +82,7 @@ class SimulatedChair:
         # Contact events, one per touch however many shapes or steps it lasts: with structures and people.
         self.contacts_by = {"structure": 0, "person": 0}
         # Who moved into whom at each touch with a person.
-        self.person_contacts = {"chair into person": 0, "person into chair": 0}
+        self.person_contacts = {Contact.CHAIR_INTO_PERSON: 0, Contact.PERSON_INTO_CHAIR: 0}
         self._touching = {"structure": 0, "person": 0}
         self._parted: dict = {}  # person shape id -> when it last stopped touching the chair (s)
         self.time = 0.0  # s simulated
@@ -108,7 +129,11 @@ class SimulatedChair:
                 self.person_contacts[self._who_moved(person)] += 1
         self._touching[kind] += 1
 
-    def _who_moved(self, person) -> str:
+    def contact_counts(self) -> dict:
+        """{Contact: events so far}, in Contact's order."""
+        return {Contact.STRUCTURE: self.contacts_by["structure"], **self.person_contacts}
+
+    def _who_moved(self, person) -> Contact:
         """Who closed the gap at a touch: the one whose velocity towards the other was the larger (the
         chair's counts only if it moved at all, faster than MOVING_SPEED)."""
         px, py = person.body.position
@@ -119,7 +144,8 @@ class SimulatedChair:
         pvx, pvy = person.body.velocity
         chair_closing = cvx * ux + cvy * uy
         person_closing = -(pvx * ux + pvy * uy)
-        return "chair into person" if chair_closing > max(person_closing, self.MOVING_SPEED) else "person into chair"
+        moved = chair_closing > max(person_closing, self.MOVING_SPEED)
+        return Contact.CHAIR_INTO_PERSON if moved else Contact.PERSON_INTO_CHAIR
 
     def _on_separate(self, arbiter, space, data):
         kind = data["kind"]

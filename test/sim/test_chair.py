@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from lrm_nav.sim.chair import SimulatedChair, ground_quaternion
+from lrm_nav.sim.chair import Contact, SimulatedChair, ground_quaternion
 from lrm_nav.sim.scenario import ScenarioError, parse_scenario
 
 DT = 0.02
@@ -57,7 +57,7 @@ def test_driving_into_a_standing_person_is_one_person_contact_the_chair_made():
         chair.set_people([[2.0, 0.0]], 0.25, DT)
         chair.step(0.5, 0.0, DT)
     assert chair.contacts_by == {"structure": 0, "person": 1}
-    assert chair.person_contacts == {"chair into person": 1, "person into chair": 0}
+    assert chair.person_contacts == {Contact.CHAIR_INTO_PERSON: 1, Contact.PERSON_INTO_CHAIR: 0}
 
 
 def test_same_commands_same_path():

@@ -4,7 +4,7 @@ as who they are (attentive: wait, then give way; late: round it at arm's length;
 import numpy as np
 import pytest
 
-from lrm_nav.sim.chair import SimulatedChair
+from lrm_nav.sim.chair import Contact, SimulatedChair
 from lrm_nav.sim.crowd import PERSON_RADIUS, Crowd, CrowdSettings, Person, kinds
 
 
@@ -49,7 +49,7 @@ def test_a_person_who_notices_late_passes_close_but_one_who_never_does_walks_int
     never = Crowd([walker(6.0, -20.0)], kinds_of_people=["never"])
     track = run(never, 20.0, sim=chair)
     # They moved into it, once (the brush as they slide round it is the same encounter), not it into them.
-    assert chair.person_contacts == {"chair into person": 0, "person into chair": 1}
+    assert chair.person_contacts == {Contact.CHAIR_INTO_PERSON: 0, Contact.PERSON_INTO_CHAIR: 1}
     assert track[-1, 0, 0] < -5.0  # and then went round it
 
 
@@ -60,7 +60,7 @@ def test_a_chair_that_drives_into_a_person_is_the_one_that_moved():
         chair.set_people(standing.advance(0.1, chair.pose), PERSON_RADIUS, 0.1)
         for _ in range(5):
             chair.step(0.5, 0.0, 0.02)
-    assert chair.person_contacts == {"chair into person": 1, "person into chair": 0}
+    assert chair.person_contacts == {Contact.CHAIR_INTO_PERSON: 1, Contact.PERSON_INTO_CHAIR: 0}
 
 
 def test_people_pass_each_other_without_walking_through_one_another():
