@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from lrm_nav.study.runner import METHODS, StudySettings, load_study, trial_answer
-from lrm_nav.study.trials import make_trials
+from lrm_nav.study.trials import RunOutcome, make_trials
 from lrm_nav.sim.world_files import load_layout
 
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
@@ -175,7 +175,7 @@ def write_tables(out: Path, rows, densities, methods) -> None:
                 continue
             sums = [sum(int(r.get(key, 0)) for r in runs) for key in
                     ("structure_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "recoveries")]
-            outcomes = [sum(1 for r in runs if r["outcome"] == o) for o in ("success", "timeout", "stuck", "aborted")]
+            outcomes = [sum(1 for r in runs if r["outcome"] == o.value) for o in RunOutcome]
             lines.append(f"| {rho:g} | {LABELS.get(method, method)} | {len(runs)} | "
                          + " | ".join(str(v) for v in sums + outcomes) + " |")
     lines += ["", "## Ride comfort and the safety monitor", "",

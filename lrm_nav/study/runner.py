@@ -38,7 +38,7 @@ from lrm_nav.io.ply import read_ply_points
 from lrm_nav.sim.field import FieldSimSettings, FieldSimulation
 from lrm_nav.sim.truth import true_risk
 from lrm_nav.sim.world import World, generate_world
-from lrm_nav.study.trials import Trial
+from lrm_nav.study.trials import RunOutcome, Trial
 from lrm_nav.sim.world_files import load_layout, method_overrides, site_overrides, write_world
 
 METHODS = ("noisy_or", "max", "log_odds", "none")
@@ -218,7 +218,7 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
     progress_at, progress_pos = 0.0, np.array(trial.start[:2])
     speeds = [sim.chair.velocity[0]]  # forward speed at each control step, for ride comfort
     interventions = 0  # control cycles whose command the safety monitor changed
-    outcome = "timeout"
+    outcome = RunOutcome.TIMEOUT
     reason = f"not reached in {timeout:.0f} s"
     while t < timeout:
         x, y, yaw = sim.chair.pose
@@ -234,10 +234,10 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         if verdict.state is not SafetyState.CLEAR and (verdict.v, verdict.w) != tuple(decision.command):
             interventions += 1
         if decision.state is State.REACHED:
-            outcome, reason = "success", decision.reason
+            outcome, reason = RunOutcome.SUCCESS, decision.reason
             break
         if decision.state is State.ABORTED:  # the controller's recoveries did not help: it gave up, and said why
-            outcome, reason = "aborted", decision.reason
+            outcome, reason = RunOutcome.ABORTED, decision.reason
             break
         # The people walk at the control rate; their bodies glide to the new places over the physics steps.
         sim.move_people(dt)
@@ -251,7 +251,7 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         if math.hypot(x - progress_pos[0], y - progress_pos[1]) > rules.stuck_distance:
             progress_at, progress_pos = t, np.array([x, y])
         elif t - progress_at > rules.stuck_seconds:
-            outcome, reason = "stuck", f"no {rules.stuck_distance} m of progress in {rules.stuck_seconds} s"
+            outcome, reason = RunOutcome.STUCK, f"no {rules.stuck_distance} m of progress in {rules.stuck_seconds} s"
             break
     record = _record(trial, method, setting, sim, np.array(path), outcome, reason, t, least_clearance, rules,
                      keep_path, pipeline.controller.recoveries)
@@ -266,13 +266,13 @@ def _record(trial, method, setting, sim, path, outcome, reason, t, least_clearan
     col, row = geometry.world_to_cell(path[:, 0], path[:, 1])
     ok = geometry.contains_cell(col, row)
     met = setting.truth[row[ok], col[ok]]
-    success = outcome == "success"
+    success = outcome is RunOutcome.SUCCESS
     chair = sim.chair
     record = {
         **{k: v for k, v in asdict(trial).items() if k not in ("start", "goal", "goal_reachable", "route_peak_risk")},
         "goal_reachable": int(trial.goal_reachable),
         "route_peak_risk": trial.route_peak_risk if trial.route_peak_risk >= 0.0 else "",
-        "method": method, "outcome": outcome, "success": int(success),
+        "method": method, "outcome": outcome.value, "success": int(success),
         "reason": reason,  # the controller's own words where it ended the run, or the study's rule
         "path_m": round(length, 3), "shortest_m": round(setting.optimal, 3),
         "spl": round(setting.optimal / max(length, setting.optimal), 4) if success else 0.0,

@@ -9,6 +9,7 @@ import dataclasses
 import math
 import zlib
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -16,6 +17,16 @@ from lrm_nav.sim.world import World, generate_world
 
 PROFILES = ("intake", "transfer", "egress")
 
+
+
+class RunOutcome(str, Enum):
+    """How a study run ended (runs.csv ``outcome``): the goal reached, the run's time up, the study's stuck
+    rule (no progress), or the controller giving up after its recoveries."""
+
+    SUCCESS = "success"
+    TIMEOUT = "timeout"
+    STUCK = "stuck"
+    ABORTED = "aborted"
 
 @dataclass(frozen=True)
 class Trial:
