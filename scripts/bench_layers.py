@@ -170,7 +170,7 @@ def bench_real_scores(repeats: int) -> None:
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
-    from real_photos import HORIZONS, MODEL, ground_camera, photo
+    from helpers.real_photos import HORIZONS, MODEL, ground_camera, photo
 
     from lrm_nav.io.config import load_cost_table
     from lrm_nav.io.segformer import SegformerSegmenter

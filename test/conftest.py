@@ -14,3 +14,13 @@ settings.register_profile("ci", max_examples=60, derandomize=True, deadline=None
 settings.register_profile("explore", max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests under test/integration/ start node processes over DDS: marked ``integration`` so that
+    ``-m "not integration and not slow"`` runs the fast ones (core, io, sim, study) alone."""
+    import pytest
+
+    for item in items:
+        if "integration" in item.path.parts:
+            item.add_marker(pytest.mark.integration)

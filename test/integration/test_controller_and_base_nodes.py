@@ -5,9 +5,9 @@ import math
 import time
 
 import numpy as np
-from camera_publisher import LOOK_DOWN, LOOK_DOWN_PARAMS, CameraPublisher
+from helpers.camera_publisher import LOOK_DOWN, LOOK_DOWN_PARAMS, CameraPublisher
 from geometry_msgs.msg import PoseStamped, Twist
-from harness import HARNESS_DRIVES
+from helpers.harness import HARNESS_DRIVES
 from nav_msgs.msg import OccupancyGrid, Odometry
 from std_msgs.msg import String
 

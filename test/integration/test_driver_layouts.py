@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from camera_publisher import LOOK_DOWN
+from helpers.camera_publisher import LOOK_DOWN
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image

@@ -1,7 +1,7 @@
 """dynamic_layer as its own process: a person in the depth stream, the static margin, clearing, bad input."""
 
 import numpy as np
-from camera_publisher import CameraPublisher
+from helpers.camera_publisher import CameraPublisher
 from nav_msgs.msg import OccupancyGrid
 
 from lrm_nav.core.camera import Intrinsics

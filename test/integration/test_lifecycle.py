@@ -8,7 +8,7 @@ import time
 import numpy as np
 import yaml
 from geometry_msgs.msg import Twist
-from harness import HARNESS_DRIVES, relay_commands
+from helpers.harness import HARNESS_DRIVES, relay_commands
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import OccupancyGrid, Odometry

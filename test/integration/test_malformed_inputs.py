@@ -1,4 +1,4 @@
-"""Each node process under a barrage of malformed messages over DDS (test/integration/malformed.py: about 60
+"""Each node process under a barrage of malformed messages over DDS (test/helpers/malformed.py: about 60
 kinds over the seven message types), then valid input: the node is alive, never published a value that is
 not finite or out of range, logged one line per cause, and recovers. Plus the defects such barrages
 found: a 0 x 0 static map replacing the held one, a terrain layer of only empty grids never going stale,
@@ -9,15 +9,15 @@ import math
 import re
 import time
 
-import malformed
+import helpers.malformed as malformed
 import numpy as np
-from camera_publisher import LOOK_DOWN, LOOK_DOWN_PARAMS, CameraPublisher
-from harness import HARNESS_DRIVES, relay_commands
+from helpers.camera_publisher import LOOK_DOWN, LOOK_DOWN_PARAMS, CameraPublisher
+from helpers.harness import HARNESS_DRIVES, relay_commands
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from segformer_model import tiny_segformer
+from helpers.segformer_model import tiny_segformer
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import String
 

@@ -8,9 +8,9 @@ import time
 
 import numpy as np
 import rclpy
-from camera_publisher import CameraPublisher
+from helpers.camera_publisher import CameraPublisher
 from geometry_msgs.msg import Twist
-from harness import HARNESS_DRIVES
+from helpers.harness import HARNESS_DRIVES
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger

@@ -3,7 +3,7 @@ and declares exactly the parameters of its settings class, with their defaults."
 
 import pytest
 from rclpy._rclpy_pybind11 import NodeNameNonExistentError
-from dem_files import geographic_dem
+from helpers.dem_files import geographic_dem
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 

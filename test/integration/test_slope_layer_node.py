@@ -3,7 +3,7 @@
 import time
 
 import numpy as np
-from dem_files import write_dem
+from helpers.dem_files import write_dem
 from nav_msgs.msg import OccupancyGrid
 from rasterio.transform import Affine
 

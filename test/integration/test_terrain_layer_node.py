@@ -1,9 +1,9 @@
 """terrain_layer as its own process: label images (topic) or a real SegFormer forward pass, checked by hand."""
 
 import numpy as np
-from camera_publisher import LOOK_DOWN_PARAMS, CameraPublisher
+from helpers.camera_publisher import LOOK_DOWN_PARAMS, CameraPublisher
 from nav_msgs.msg import OccupancyGrid
-from segformer_model import tiny_segformer
+from helpers.segformer_model import tiny_segformer
 
 from lrm_nav.io.ros import LIVE_QOS
 from lrm_nav.orchestration.process import wait_for

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 import rasterio
-from dem_files import geographic_dem, write_dem
-from gdal_reference import LIBGDAL, gdaldem_slope
+from helpers.dem_files import geographic_dem, write_dem
+from helpers.gdal_reference import LIBGDAL, gdaldem_slope
 from rasterio.transform import Affine
 
 from lrm_nav.core.grid import GridGeometry

@@ -6,7 +6,7 @@ the trees and the bushes come out lethal (real_photos.py: hand-drawn ground trut
 
 import numpy as np
 import pytest
-from real_photos import HORIZONS, MODEL, cell_truth, ground_camera, hand_labels, photo
+from helpers.real_photos import HORIZONS, MODEL, cell_truth, ground_camera, hand_labels, photo
 
 from lrm_nav.core.camera import DepthRange, Pose3
 from lrm_nav.core.grid import WindowSettings

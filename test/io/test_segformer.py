@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from segformer_model import tiny_segformer
+from helpers.segformer_model import tiny_segformer
 
 from lrm_nav.io.segformer import (PROVIDERS, SegformerSegmenter, SegmenterError, backend_for, pick_providers,
                                   resolve_device)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from segformer_model import tiny_segformer
+from helpers.segformer_model import tiny_segformer
 
 from lrm_nav.io.segformer_export import (ChannelsFirstMixFFN, fold_decode_head, interpolation_matrix, rewritable,
                                          rewrite_for_export, stage_sizes)

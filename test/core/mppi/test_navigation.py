@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from navigation_world import PAPER_MPPI, drive, fill, outline_hits_lethal, world_grid
+from helpers.navigation_world import PAPER_MPPI, drive, fill, outline_hits_lethal, world_grid
 
 from lrm_nav.core.mppi.controller import State
 

@@ -4,7 +4,7 @@ beside a risky patch is reached rather than approached for ever."""
 
 
 import numpy as np
-from navigation_world import closed_loop, drive, fill, outline_hits_lethal, paper_settings, world_grid
+from helpers.navigation_world import closed_loop, drive, fill, outline_hits_lethal, paper_settings, world_grid
 
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.controller import NavigationController, State

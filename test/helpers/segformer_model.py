@@ -7,7 +7,7 @@ test loads it with from_pretrained exactly as it would load SegFormer-B0/B2.
 import json
 from pathlib import Path
 
-ADE20K_LABELS = Path(__file__).resolve().parent / "data" / "ade20k_id2label.json"
+ADE20K_LABELS = Path(__file__).resolve().parents[1] / "data" / "ade20k_id2label.json"
 
 
 def tiny_segformer(folder, force_class=None, input_size=64, seed=0):

@@ -16,8 +16,8 @@ import numpy as np
 
 from lrm_nav.core.camera import R_BODY_OPTICAL, DepthCamera, Intrinsics, Pose3, rotation_rpy
 
-PHOTOS = Path(__file__).resolve().parent / "data" / "photos"
-MODEL = Path(__file__).resolve().parent / "data" / "models" / "ade20k_deeplabv3_mnv2" / "deeplabv3_mnv2_ade20k_150.onnx"
+PHOTOS = Path(__file__).resolve().parents[1] / "data" / "photos"
+MODEL = Path(__file__).resolve().parents[1] / "data" / "models" / "ade20k_deeplabv3_mnv2" / "deeplabv3_mnv2_ade20k_150.onnx"
 # name -> the row of the photo's horizon (where the ground meets the far background), read off the photo.
 HORIZONS = {"milrem_trolley1": 60, "milrem_forest2": 300}
 CAMERA_HEIGHT = 0.6  # m, the seat-rail cameras

@@ -1,0 +1,1 @@
+"""Helpers the tests share (worlds, files, publishers, malformed messages); no tests here."""
