@@ -9,6 +9,7 @@ from helpers.navigation_world import closed_loop, drive, fill, outline_hits_leth
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.controller import NavigationController, State
 from lrm_nav.core.mppi.recovery import DrivenPath, ProgressChecker, RecoverySettings
+from lrm_nav.core.mppi.stall import StallMonitor
 
 
 def corridor():
@@ -92,7 +93,7 @@ def test_a_chair_that_does_not_move_as_commanded_says_so():
                                  held=lambda t: t >= 2.0)
     stalled = [d for d in decisions if d.state is State.STALLED]
     assert stalled, "no stall while the chair stood still"
-    assert stalled[0].reason.startswith(f"stalled ({NavigationController.NOT_MOVING}): recovery 1")
+    assert stalled[0].reason.startswith(f"stalled ({StallMonitor.NOT_MOVING}): recovery 1")
     free = run(lambda t: corridor(), (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=20.0)[1]
     assert free[-1].state is State.REACHED and not any(d.state is State.STALLED for d in free)
 
@@ -121,13 +122,13 @@ def test_a_stall_is_diagnosed_from_the_route_risk_ahead_route_flips_or_no_headwa
     ctrl.set_goal(6.0, 0.0)
     pose = (0.0, 0.0, 0.0)
     closed_loop(ctrl, lambda t, p: banded, pose, 1)  # one cycle: a route is planned through the band
-    ctrl._causes.clear()
-    ctrl._causes.extend([ctrl.TRACKING] * 10)  # cycles that were neither blocked, crowded nor held
+    ctrl.stall.causes.clear()
+    ctrl.stall.causes.extend([ctrl.stall.TRACKING] * 10)  # cycles that were neither blocked, crowded nor held
     assert ctrl._stall_cause(pose).startswith("the route ahead is high risk (mu 0.95 within 3 m)")
     far = (4.0, 0.0, 0.0)  # past the band: nothing risky within 3 m on the way to the goal
     assert ctrl._stall_cause(far).startswith("no headway along the route's cost-to-go in 8 s")
     for bearing in (0.0, 1.4, -1.4, 1.4):  # each new route led off the other way round
-        ctrl._route_bearings.append(bearing)
+        ctrl.stall.route_bearings.append(bearing)
     assert ctrl._stall_cause(far).startswith("the route switched between ways round 3 times")
 
 
