@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from lrm_nav.study.cli import check_setting, parse_sweep
+from lrm_nav.study.sweep import check_setting, parse_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 

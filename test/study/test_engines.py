@@ -7,7 +7,9 @@ import sys
 
 import pytest
 
-from lrm_nav.study.cli import main, parse_sweep, read_runs
+from lrm_nav.study.cli import main
+from lrm_nav.study.report import read_runs
+from lrm_nav.study.sweep import parse_sweep
 
 SHORT = ["--runs", "2", "--densities", "1.0", "--methods", "noisy_or", "none", "--max-time", "8", "--workers", "2"]
 SAME = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "spl", "clearance_m",

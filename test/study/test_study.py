@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lrm_nav.study.cli import FIELDS, main, paired, read_runs, summarise
+from lrm_nav.study.cli import main
+from lrm_nav.study.report import FIELDS, paired, read_runs, summarise
 from lrm_nav.study.runner import METHODS, run_trial
 from lrm_nav.study.trials import PROFILES, Trial, make_trials
 from lrm_nav.sim.world_files import load_layout
