@@ -112,6 +112,32 @@ def soak(args) -> int:
     return code
 
 
+def write_summary(out: Path, rows: list, outages: list, args) -> str:
+    """summary.md: a row per mission (reached, time, path, clearance, risk, contacts by kind, stalls, safety
+    stops, ride comfort), each recovery step, and the outages; returns its table."""
+    header = ("| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions "
+              "| of them: structure, chair into person, person into chair | stalls | safety stops "
+              "| accel peak, p95 (m/s^2) | jerk peak, p95 (m/s^3) |")
+    lines = [header, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
+                     f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} | "
+                     f"{', '.join(str(r[kind.value]) for kind in Contact)} | "
+                     f"{r['stalls']} | {r['safety_stops']} | {r['accel_peak']}, {r['accel_p95']} | "
+                     f"{r['jerk_peak']}, {r['jerk_p95']} |")
+    steps = [f"- {r['mission']}: {step}" for r in rows for step in r["recoveries"]]
+    if steps:
+        lines += ["", "Recovery steps (the controller's status while stalled):", "", *steps]
+    if outages:
+        lines += ["", "Outages (a node lost; the chair held until every node was active again):", "",
+                  "| node | why | chair held (s) |", "| --- | --- | --- |"]
+        lines += [f"| {o.node} | {o.why} | {'not restored' if o.held is None else f'{o.held:.1f}'} |" for o in outages]
+    table = "\n".join(lines)
+    (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}"
+                                    f"{' (chaos)' if args.chaos else ''}\n\n{table}\n")
+    return table
+
+
 def main(argv=None) -> int:
     from lrm_nav.orchestration.bringup import run
     from lrm_nav.demo.recorder import MissionRecorder
@@ -163,26 +189,7 @@ def main(argv=None) -> int:
     shutil.rmtree(recording, ignore_errors=True)
     rows = recorders[0].rows if recorders else []
     images = recorders[0].write(out) if recorders else []
-    header = ("| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions "
-              "| of them: structure, chair into person, person into chair | stalls | safety stops "
-              "| accel peak, p95 (m/s^2) | jerk peak, p95 (m/s^3) |")
-    lines = [header, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in rows:
-        lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
-                     f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} | "
-                     f"{', '.join(str(r[kind.value]) for kind in Contact)} | "
-                     f"{r['stalls']} | {r['safety_stops']} | {r['accel_peak']}, {r['accel_p95']} | "
-                     f"{r['jerk_peak']}, {r['jerk_p95']} |")
-    steps = [f"- {r['mission']}: {step}" for r in rows for step in r["recoveries"]]
-    if steps:
-        lines += ["", "Recovery steps (the controller's status while stalled):", "", *steps]
-    if outages:
-        lines += ["", "Outages (a node lost; the chair held until every node was active again):", "",
-                  "| node | why | chair held (s) |", "| --- | --- | --- |"]
-        lines += [f"| {o.node} | {o.why} | {'not restored' if o.held is None else f'{o.held:.1f}'} |" for o in outages]
-    table = "\n".join(lines)
-    (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}"
-                                    f"{' (chaos)' if args.chaos else ''}\n\n{table}\n")
+    table = write_summary(out, rows, outages, args)
     (out / "summary.json").write_text(json.dumps(rows, indent=2))
     print(table)
     print(f"demo: {len(results)} mission(s) in {time.monotonic() - start:.0f} s; wrote {', '.join(images)}, "

@@ -29,7 +29,7 @@ import yaml
 from lrm_nav.io.config import SHARED_FILES
 from lrm_nav.io.paths import config_path
 from lrm_nav.orchestration.chaos import Chaos
-from lrm_nav.orchestration.missions import MissionRunner
+from lrm_nav.orchestration.missions import MissionRunner, run_missions
 from lrm_nav.orchestration.process import NodeProcess
 
 
@@ -156,30 +156,8 @@ def run(spec_path, log_dir=None, quiet: bool = False, recorder_factory=None, cha
             while not stop["now"] and not failed():
                 time.sleep(0.2)
 
-        def one_mission(name):
-            if recorder:
-                recorder.begin(name)
-            result = runner.run(name, lambda: stop["now"] or failed())
-            if recorder:
-                recorder.end(result)
-            say(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
-                f"{result.ended - result.started:.1f} s")
-            return result
-
-        while plan is not None and not stop["now"] and not failed():
-            drawn = plan.next(runner.pose)
-            if drawn is None:
-                break
-            name, runner.missions[name] = drawn
-            plan.done(one_mission(name))
-            del runner.missions[name]
-        for name in names if plan is None else ():
-            if stop["now"] or failed():
-                break
-            results.append(one_mission(name))
-            if not results[-1].reached:
-                code = 1
-                break
+        results, reached = run_missions(runner, names, plan, recorder, lambda: stop["now"] or failed(), say)
+        code = code or (0 if reached else 1)
         if failed():
             print(f"bringup: {manager.failed}", file=sys.stderr, flush=True)
             code = 1

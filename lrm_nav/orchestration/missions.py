@@ -140,3 +140,37 @@ class MissionRunner:
         if heard > 1:
             del self.status[:heard - 1]
         return self.status[-1] if self.status else None
+
+
+def run_missions(runner: MissionRunner, names, plan, recorder, should_stop, say) -> tuple[list, bool]:
+    """The bring-up's missions: ``names`` in order, ending at the first not reached; or, with ``plan`` (the
+    soak run), the plan's missions without end, each result handed to ``plan.done`` and none kept here.
+    ``recorder`` (or None) brackets each mission. Returns (results, whether every one was reached)."""
+
+    def one(name):
+        if recorder:
+            recorder.begin(name)
+        result = runner.run(name, should_stop)
+        if recorder:
+            recorder.end(result)
+        say(f"mission {name}: {'reached' if result.reached else 'NOT reached'} ({result.reason}) in "
+            f"{result.ended - result.started:.1f} s")
+        return result
+
+    results: list = []
+    if plan is not None:
+        while not should_stop():
+            drawn = plan.next(runner.pose)
+            if drawn is None:
+                break
+            name, runner.missions[name] = drawn
+            plan.done(one(name))
+            del runner.missions[name]
+        return results, True
+    for name in names:
+        if should_stop():
+            break
+        results.append(one(name))
+        if not results[-1].reached:
+            return results, False
+    return results, True
