@@ -23,10 +23,10 @@ dynamic_layer:
     # image_transport: "raw"  # raw: sensor_msgs/Image; compressed: image_transport's compressed colour (<topic>/compressed, JPEG or PNG) and compressedDepth depth (<topic>/compressedDepth, PNG), as recorded field bags hold them
     # min_range: 0.3  # [m] nearest depth used (the Gemini 336L's minimum)
     # max_range: 8.0  # [m] farthest depth used
-    # z_min: 0.1  # [m] lowest return above the chair's ground plane that is a hazard
-    # z_max: 1.8  # [m] highest return above the chair's ground plane that is a hazard
+    # z_min: 0.1  # [m] lowest return above the chair's ground plane that is an obstacle
+    # z_max: 1.8  # [m] highest return above the chair's ground plane that is an obstacle
+    # max_ground_angle_deg: 35.0  # [deg] surfaces rising less steeply than this are ground
     # static_margin: 0.3  # [m] returns this close to a static obstacle are that obstacle
     # decay: 1.0  # [s] how long an unseen hazard is remembered
     # min_points: 3  # depth returns a cell needs to count as a hazard
-    # max_ground_angle_deg: 35.0  # [deg] surfaces rising less steeply than this are ground
     # max_rays: 5000  # see-through rays cast per frame (a 640 x 480 frame is subsampled to these)

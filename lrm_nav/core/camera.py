@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lrm_nav.core.compiled import jit
-from lrm_nav.core.settings import CameraRig, setting
+from lrm_nav.core.settings import CameraRig, nested, setting
 
 # Columns: the optical x (right), y (down), z (forward) axes expressed in the body frame.
 R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
@@ -53,6 +53,25 @@ class DepthRange:
     def validate(self) -> None:
         if not 0.0 < self.min_range < self.max_range:
             raise ValueError(f"need 0 < min_range < max_range, got {self.min_range}, {self.max_range}")
+
+
+@dataclass(frozen=True)
+class ClearanceBand:
+    """Which depth returns are obstacles: within the camera's range, in the chair's vertical clearance
+    band above its ground plane, on a surface steeper than ground. ``dynamic_layer`` and the safety monitor
+    count obstacles by the same band (their settings extend this one)."""
+
+    depth: DepthRange = nested(DepthRange)
+    z_min: float = setting(0.10, "lowest return above the chair's ground plane that is an obstacle", "m")
+    z_max: float = setting(1.80, "highest return above the chair's ground plane that is an obstacle", "m")
+    # Beyond INTERFACES.md: a slope patch ahead is ground, not a wall (RTAB-Map's normal segmentation).
+    max_ground_angle_deg: float = setting(35.0, "surfaces rising less steeply than this are ground", "deg")
+
+    def validate(self) -> None:
+        if not self.z_max > self.z_min:
+            raise ValueError(f"z_max ({self.z_max}) must exceed z_min ({self.z_min})")
+        if not 0.0 < self.max_ground_angle_deg < 90.0:
+            raise ValueError(f"max_ground_angle_deg must be in (0, 90), got {self.max_ground_angle_deg}")
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lrm_nav.core.geometry import wrap_angle
-from lrm_nav.core.camera import DepthRange, Intrinsics, Pose3, rig_cameras
+from lrm_nav.core.camera import ClearanceBand, Intrinsics, Pose3, rig_cameras
 from lrm_nav.core.q500m import Q500M_OUTLINE, Envelope, TiltLimits
 from lrm_nav.core.settings import CameraRig, nested, setting
 
@@ -41,13 +41,10 @@ PROTECTIVE = ("stop", "estop", "stale", "lost")
 
 
 @dataclass(frozen=True)
-class ObstacleBand:
-    """Which depth returns are obstacle points: as ``dynamic_layer`` counts them."""
+class ObstacleBand(ClearanceBand):
+    """Which depth returns are obstacle points (the clearance band ``dynamic_layer`` counts by), pooled,
+    how blind a camera may be, and how long points out of view are kept."""
 
-    depth: DepthRange = nested(DepthRange)
-    z_min: float = setting(0.10, "lowest return above the chair's ground plane that is an obstacle", "m")
-    z_max: float = setting(1.80, "highest return above the chair's ground plane that is an obstacle", "m")
-    max_ground_angle_deg: float = setting(35.0, "surfaces rising less steeply than this are ground", "deg")
     # Points are pooled on this grid (with their counts) so that a 640 x 480 frame costs the checks what
     # its footprint on the ground does, not what its pixel count does.
     point_spacing: float = setting(0.05, "obstacle points are pooled on a grid of this spacing", "m")
@@ -60,10 +57,9 @@ class ObstacleBand:
     memory: float = setting(1.0, "obstacle points out of every camera's view are kept this long", "s")
 
     def validate(self) -> None:
-        if not self.z_max > self.z_min:
-            raise ValueError(f"z_max ({self.z_max}) must exceed z_min ({self.z_min})")
-        if not 0.0 < self.max_ground_angle_deg < 90.0 or not self.point_spacing > 0.0:
-            raise ValueError("max_ground_angle_deg must be in (0, 90) and point_spacing positive")
+        super().validate()
+        if not self.point_spacing > 0.0:
+            raise ValueError(f"point_spacing must be positive, got {self.point_spacing}")
         if not 0.0 <= self.min_valid_fraction < 1.0:
             raise ValueError(f"min_valid_fraction must be in [0, 1), got {self.min_valid_fraction}")
         if self.memory < 0.0:

@@ -18,38 +18,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lrm_nav.core.camera import DepthCamera, DepthRange, Intrinsics, Pose3
+from lrm_nav.core.camera import ClearanceBand, DepthCamera, Intrinsics, Pose3
 from lrm_nav.core.compiled import jit
 from lrm_nav.core.grid import LETHAL, GridGeometry, WindowSettings, resample
 from lrm_nav.core.layers.rolling import RollingGrid
-from lrm_nav.core.settings import nested, setting
+from lrm_nav.core.settings import setting
 
 
 @dataclass(frozen=True)
-class DynamicSettings:
-    """Which depth returns are moving hazards, and how long the layer remembers them."""
+class DynamicSettings(ClearanceBand):
+    """Which depth returns are moving hazards (the clearance band, less the static map), and how long the
+    layer remembers them."""
 
-    depth: DepthRange = nested(DepthRange)
-    z_min: float = setting(0.10, "lowest return above the chair's ground plane that is a hazard", "m")
-    z_max: float = setting(1.80, "highest return above the chair's ground plane that is a hazard", "m")
     static_margin: float = setting(0.30, "returns this close to a static obstacle are that obstacle", "m")
     decay: float = setting(1.0, "how long an unseen hazard is remembered", "s")
     # Beyond INTERFACES.md: one noisy pixel is not a person.
     min_points: int = setting(3, "depth returns a cell needs to count as a hazard")
-    # Beyond INTERFACES.md: a slope patch ahead is ground, not a wall (RTAB-Map's normal segmentation).
-    max_ground_angle_deg: float = setting(35.0, "surfaces rising less steeply than this are ground", "deg")
     max_rays: int = setting(5000, "see-through rays cast per frame (a 640 x 480 frame is subsampled to these)")
 
     def validate(self) -> None:
-        if not self.z_max > self.z_min:
-            raise ValueError(f"z_max ({self.z_max}) must exceed z_min ({self.z_min})")
+        super().validate()
         if self.static_margin < 0.0 or not self.decay > 0.0:
             raise ValueError(f"static_margin must not be negative and decay must be positive, got "
                              f"{self.static_margin}, {self.decay}")
         if self.min_points < 1 or self.max_rays < 1:
             raise ValueError(f"min_points and max_rays must be at least 1, got {self.min_points}, {self.max_rays}")
-        if not 0.0 < self.max_ground_angle_deg < 90.0:
-            raise ValueError(f"max_ground_angle_deg must be in (0, 90), got {self.max_ground_angle_deg}")
 
 
 def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
