@@ -70,11 +70,11 @@ mppi_controller:
     # max_recoveries: 3  # stalls in a row, each with its recoveries, before the goal is aborted
     # rate: 10.0  # [Hz] control cycles per second
     # use_stamped_cmd_vel: false  # /cmd_vel as geometry_msgs/TwistStamped instead of Twist
-    # max_speed: 0.8  # [m/s] top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]; set in q500m_envelope.yaml
-    # max_reverse_speed: 0.3  # [m/s] top reverse speed [C]; set in q500m_envelope.yaml
-    # max_yaw_rate: 0.8  # [rad/s] top yaw rate [C]; set in q500m_envelope.yaml
-    # max_accel: 0.5  # [m/s^2] acceleration, comfortable for a seated patient [C]; set in q500m_envelope.yaml
-    # max_yaw_accel: 1.0  # [rad/s^2] yaw acceleration [C]; set in q500m_envelope.yaml
-    # max_decel: 1.0  # [m/s^2] braking, as on a watchdog stop [C]; set in q500m_envelope.yaml
-    # max_jerk: 2.0  # [m/s^3] rate of change of acceleration in normal driving [C]; set in q500m_envelope.yaml
-    # emergency_decel: 2.0  # [m/s^2] braking on an emergency stop [C]; set in q500m_envelope.yaml
+    # max_speed: 0.8  # [m/s] top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]
+    # max_reverse_speed: 0.3  # [m/s] top reverse speed [C]
+    # max_yaw_rate: 0.8  # [rad/s] top yaw rate [C]
+    # max_accel: 0.5  # [m/s^2] acceleration, comfortable for a seated patient [C]
+    # max_yaw_accel: 1.0  # [rad/s^2] yaw acceleration [C]
+    # max_decel: 1.0  # [m/s^2] braking, as on a watchdog stop [C]
+    # max_jerk: 2.0  # [m/s^3] rate of change of acceleration in normal driving [C]
+    # emergency_decel: 2.0  # [m/s^2] braking on an emergency stop [C]

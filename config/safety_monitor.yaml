@@ -33,9 +33,9 @@ safety_monitor:
     # time_to_collision: 1.5  # [s] the outline moved along the command this long must reach no obstacle point
     # watch_distance: 3.0  # [m] obstacle points farther than this from the outline are not kept
     # min_points: 5  # obstacle points a zone needs before it acts (one noisy pixel is not a person)
-    # max_tilt_deg: 8.0  # [deg] above this roll or pitch the chair may not drive forward [M]; set in q500m_envelope.yaml
-    # slow_tilt_deg: 5.0  # [deg] above this roll or pitch the speed is held to slowdown_speed [C]; set in q500m_envelope.yaml
-    # emergency_decel: 2.0  # [m/s^2] the base's braking on a protective stop, as its envelope says; set in q500m_envelope.yaml
+    # max_tilt_deg: 8.0  # [deg] above this roll or pitch the chair may not drive forward [M]
+    # slow_tilt_deg: 5.0  # [deg] above this roll or pitch the speed is held to slowdown_speed [C]
+    # emergency_decel: 2.0  # [m/s^2] the base's braking on a protective stop, as its envelope says
     # reaction_time: 0.15  # [s] from a stop decided here to the base braking (a cycle and DDS)
     # source_timeout: 0.5  # [s] a camera (or the IMU) silent this long stops the chair
     # odom_timeout: 0.5  # [s] no /odom this long stops the chair

@@ -17,8 +17,10 @@ from lrm_nav.core.settings import nested, setting
 
 @dataclass(frozen=True)
 class Envelope:
-    """Speed, yaw rate and their rates of change the chair is allowed ([M] the manufacturer's figure,
-    [C] a conservative choice for an unescorted patient; config/q500m.yaml gives the sources)."""
+    """Speed, yaw rate and their rates of change the chair is allowed: [M] the manufacturer's published
+    figures (Sunrise Medical, QUICKIE Q500 M owner's manual / brochure, as cited by the paper), [C] a
+    conservative choice for an unescorted patient. config/q500m_envelope.yaml lists them for a deployment
+    to change."""
 
     max_speed: float = setting(0.8, "top speed [C]; the Q500 M is sold for up to 2.8 m/s [M]", "m/s")
     max_reverse_speed: float = setting(0.3, "top reverse speed [C]", "m/s")
@@ -27,9 +29,12 @@ class Envelope:
     max_yaw_accel: float = setting(1.0, "yaw acceleration [C]", "rad/s^2")
     # Braking when commands stop or are zero: firmer than the comfort acceleration, still patient-safe.
     max_decel: float = setting(1.0, "braking, as on a watchdog stop [C]", "m/s^2")
-    # Ride comfort: how fast the acceleration itself may change (a seated passenger feels jerk first).
+    # Ride comfort: how fast the acceleration itself may change (a seated passenger feels jerk first). 2 m/s^3
+    # is the jerk public-transport design keeps seated passengers under (the usual 1.5-2.5 m/s^3 band for rail
+    # and people movers); acceleration then ramps in 0.25 s.
     max_jerk: float = setting(2.0, "rate of change of acceleration in normal driving [C]", "m/s^3")
-    # An emergency stop brakes as hard as the chair can without tipping the patient forward, jerk unlimited.
+    # An emergency stop brakes as hard as the chair can without tipping the patient forward, jerk unlimited:
+    # 2 m/s^2, half the 0.4 g a belted seated occupant tolerates.
     emergency_decel: float = setting(2.0, "braking on an emergency stop [C]", "m/s^2")
 
     def validate(self) -> None:

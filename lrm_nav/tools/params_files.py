@@ -35,11 +35,29 @@ def same(value, default) -> bool:
     return value == default
 
 
+# Shared params files that hold one part's settings for every node (``/**``), generated the same way:
+# the chair's envelope and tilt limits. (camera_rig.yaml is the deployment's own: the cameras and mounts.)
+SHARED = {"q500m_envelope.yaml": ("lrm_nav.core.q500m", ("DriveSettings", "TiltLimits"))}
+
+
+def _shared_parameters(name: str) -> list:
+    import importlib
+
+    module, classes = SHARED[name]
+    return [p for cls in classes for p in parameters(getattr(importlib.import_module(module), cls))]
+
+
 def restated(executable: str, config=CONFIG) -> list:
-    """The names in ``executable``'s own params file whose value is its field's default."""
-    own, _, _ = read_params([Path(config) / params_file(executable)], executable)
-    defaults = {p.name: p.default for p in parameters(settings_class(executable))}
-    return [name for name, value in own.items() if name in defaults and same(value, defaults[name])]
+    """The names in ``executable``'s own params file (or in a SHARED file, by its name) whose value is its
+    field's default."""
+    if executable in SHARED:
+        _, values, _ = read_params([Path(config) / executable], "any")
+        params = _shared_parameters(executable)
+    else:
+        values, _, _ = read_params([Path(config) / params_file(executable)], executable)
+        params = parameters(settings_class(executable))
+    defaults = {p.name: p.default for p in params}
+    return [name for name, value in values.items() if name in defaults and same(value, defaults[name])]
 
 
 def _header(path: Path) -> list:
@@ -58,16 +76,24 @@ def _yaml(value) -> str:
 
 
 def render(executable: str, config=CONFIG) -> str:
-    path = Path(config) / params_file(executable)
-    own, _, _ = read_params([path], executable) if path.exists() else ({}, {}, [])
-    params = parameters(settings_class(executable))
+    """The file's text: ``executable``'s own params file, or a SHARED file by its name (a ``/**`` section)."""
+    if executable in SHARED:
+        path = Path(config) / executable
+        _, own, _ = read_params([path], "any") if path.exists() else ({}, {}, [])
+        params, section = _shared_parameters(executable), "/**"
+    else:
+        path = Path(config) / params_file(executable)
+        own, _, _ = read_params([path], executable) if path.exists() else ({}, {}, [])
+        params, section = parameters(settings_class(executable)), executable
     defaults = {p.name: p.default for p in params}
     shared_in = {}  # parameter -> the shared file that sets it
     for name in SHARED_FILES:
+        if name == executable:
+            continue
         own_part, wild, _ = read_params([Path(config) / name], executable)
         shared_in.update(dict.fromkeys([*own_part, *wild], name))
     kept = {k: v for k, v in own.items() if not (k in defaults and same(v, defaults[k]))}
-    lines = _header(path) + list(GENERATED) + [f"{executable}:"]
+    lines = _header(path) + list(GENERATED) + [f"{section}:"]
     if kept:
         lines.append("  ros__parameters:")
         lines += [f"    {name}: {_yaml(tuple(v) if isinstance(v, list) else v)}" for name, v in kept.items()]
@@ -88,8 +114,8 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help="fail if a file is out of date; write nothing")
     args = parser.parse_args(argv)
     stale = []
-    for executable in EXECUTABLES:
-        path = CONFIG / params_file(executable)
+    for executable in [*EXECUTABLES, *SHARED]:
+        path = CONFIG / (executable if executable in SHARED else params_file(executable))
         text = render(executable)
         if path.read_text() != text:
             stale.append(path.name)

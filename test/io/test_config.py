@@ -32,20 +32,26 @@ def test_every_params_file_in_config_belongs_to_an_executable_or_is_shared():
     assert {p.name for p in CONFIG.glob("*.yaml")} == known | others
 
 
-def test_the_shared_files_reach_every_node_that_has_their_parameters():
+def test_the_shared_files_reach_every_node_that_has_their_parameters(tmp_path):
     rig = yaml.safe_load((CONFIG / "camera_rig.yaml").read_text())["/**"]["ros__parameters"]
-    envelope = yaml.safe_load((CONFIG / "q500m_envelope.yaml").read_text())["/**"]["ros__parameters"]
+    # The shipped envelope sets nothing (its values are the defaults); a deployment's sets what it changes.
+    envelope = {"max_decel": 0.9, "max_tilt_deg": 7.0}
+    (tmp_path / "q500m_envelope.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": envelope}}))
+    reached = set()
     for executable in EXECUTABLES:
-        flat = to_flat(load_settings(settings_class(executable), executable))
+        files = [CONFIG / own_file(executable), CONFIG / "camera_rig.yaml", tmp_path / "q500m_envelope.yaml"]
+        flat = to_flat(load_settings(settings_class(executable), executable, files))
         for shared in (rig, envelope):
             for key, value in shared.items():
                 if key in flat or (key == "cameras" and "cameras" in flat):
                     got = flat[key]
                     assert list(got) == value if isinstance(value, list) else got == value, (executable, key)
+                    reached.add((executable, key))
+    assert {("q500m_base", "max_decel"), ("field_sim", "max_decel"), ("mppi_controller", "max_decel"),
+            ("safety_monitor", "max_tilt_deg")} <= reached
     stack = load_stack()
     assert stack.terrain.camera.rig == stack.dynamic.camera.rig
     assert stack.terrain.camera.rig.cameras == ("cam_left", "cam_right")
-    assert stack.drive.envelope.max_speed == envelope["max_speed"]
 
 
 def test_precedence_is_rcls(tmp_path):
@@ -81,15 +87,16 @@ def test_node_files_are_the_own_file_then_the_shared_ones():
     assert "cameras" in names
 
 
-@pytest.mark.parametrize("executable", sorted(EXECUTABLES))
+@pytest.mark.parametrize("executable", sorted(EXECUTABLES) + ["q500m_envelope.yaml"])
 def test_a_params_file_sets_only_what_differs_from_the_defaults_and_is_current(executable):
     # A default lives in its settings field alone: a YAML value equal to it would keep the old value when
     # the code's default changes. The files are generated (lrm_nav.tools.params_files), the rest listed as comments.
     from lrm_nav.tools.params_files import render, restated
 
-    assert restated(executable) == [], f"config/{own_file(executable)} restates defaults"
-    assert (CONFIG / own_file(executable)).read_text() == render(executable), \
-        f"config/{own_file(executable)} is out of date: run python -m lrm_nav.tools.params_files"
+    name = executable if executable.endswith(".yaml") else own_file(executable)
+    assert restated(executable) == [], f"config/{name} restates defaults"
+    assert (CONFIG / name).read_text() == render(executable), \
+        f"config/{name} is out of date: run python -m lrm_nav.tools.params_files"
 
 
 def test_restating_a_default_is_caught(tmp_path):
