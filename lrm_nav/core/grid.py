@@ -23,6 +23,13 @@ _CELL_EPS = 1e-9
 LETHAL = 100.0
 
 
+def lattice_floor(value: float, resolution: float, tolerance: float = 0.0) -> float:
+    """``value`` snapped down to a multiple of ``resolution`` (the windows' lattice, so that grids built by
+    different layers and poses line up cell for cell); ``tolerance`` (in cells) lets a value a rounding
+    error below a multiple count as on it."""
+    return math.floor(value / resolution + tolerance) * resolution
+
+
 @dataclass(frozen=True)
 class FrameSettings:
     """The one fixed frame every grid and pose is expressed in (there is no tf2 in this stack)."""
@@ -89,8 +96,8 @@ class GridGeometry:
             raise ValueError(f"window size must be positive, got {size}")
         cells = int(math.ceil(size / resolution - _CELL_EPS))
         half = cells * resolution / 2.0
-        origin_x = math.floor((center_x - half) / resolution + _CELL_EPS) * resolution
-        origin_y = math.floor((center_y - half) / resolution + _CELL_EPS) * resolution
+        origin_x = lattice_floor(center_x - half, resolution, _CELL_EPS)
+        origin_y = lattice_floor(center_y - half, resolution, _CELL_EPS)
         return cls(resolution, cells, cells, origin_x, origin_y, 0.0)
 
     @classmethod

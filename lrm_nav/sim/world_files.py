@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from lrm_nav.core.grid import lattice_floor
 from lrm_nav.io.dem import write_dem
 from lrm_nav.io.paths import read_config
 from lrm_nav.io.ply import write_ply_points
@@ -40,8 +41,7 @@ def site_extent(world: World, resolution: float) -> tuple:
     """The site's extent with its lower-left corner snapped down to the rolling windows' lattice, so that
     the precomputed maps line up cell for cell with every live window (fusion is then a slice copy)."""
     xmin, ymin, xmax, ymax = world.extent
-    return (math.floor(xmin / resolution) * resolution, math.floor(ymin / resolution) * resolution,
-            float(xmax), float(ymax))
+    return lattice_floor(xmin, resolution), lattice_floor(ymin, resolution), float(xmax), float(ymax)
 
 
 def write_world(world: World, folder) -> WorldFiles:

@@ -136,3 +136,15 @@ def test_resampling_keeps_a_lone_lethal_cell_whatever_the_lattices(source):
     risk[row, col] = 100.0
     out = resample(risk, source, GridGeometry.rolling_window(0.0, 0.0, 6.0, 0.3))
     assert (out == 100.0).sum() >= 1
+
+
+def test_one_lattice_snap_for_windows_sites_and_route_grids():
+    from lrm_nav.core.grid import lattice_floor
+
+    assert lattice_floor(-28.0, 0.3) == pytest.approx(-28.2) and lattice_floor(0.61, 0.3) == pytest.approx(0.6)
+    # Float noise just below a multiple: the tolerance (in cells) keeps it on that multiple.
+    assert lattice_floor(0.3 * 3 - 1e-12, 0.3) == pytest.approx(0.6)
+    assert lattice_floor(0.3 * 3 - 1e-12, 0.3, 1e-9) == pytest.approx(0.9)
+    window = GridGeometry.rolling_window(1.23, -4.56, 10.0, 0.3)
+    for origin in (window.origin_x, window.origin_y):
+        assert abs(origin / 0.3 - round(origin / 0.3)) < 1e-9

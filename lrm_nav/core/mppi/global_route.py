@@ -10,7 +10,7 @@ import numpy as np
 
 from lrm_nav.core.bounds import check_allocation
 from lrm_nav.core.fusion import fuse
-from lrm_nav.core.grid import GridGeometry, resample
+from lrm_nav.core.grid import GridGeometry, lattice_floor, resample
 from lrm_nav.core.mppi.route import RouteField, RouteSettings, lookahead_point, plan, route_blocked
 
 
@@ -148,5 +148,5 @@ def union_geometry(geometries, resolution: float) -> GridGeometry:
         c, s = math.cos(g.origin_yaw), math.sin(g.origin_yaw)
         xs += list(g.origin_x + c * corners[:, 0] - s * corners[:, 1])
         ys += list(g.origin_y + s * corners[:, 0] + c * corners[:, 1])
-    x0, y0 = math.floor(min(xs) / resolution) * resolution, math.floor(min(ys) / resolution) * resolution
+    x0, y0 = lattice_floor(min(xs), resolution), lattice_floor(min(ys), resolution)
     return GridGeometry.covering(x0, y0, max(xs), max(ys), resolution)
