@@ -230,7 +230,7 @@ TOPICS = {
         Topic("/lrm/route", "nav_msgs/msg/Path", "live", "out", "the global route MPPI tracks"),
         Topic("/lrm/mission/status", "std_msgs/msg/String", "live", "out",
               "JSON (core.mission.MissionStatus): mission, goal, state (active, stalled, reached, aborted), reason, "
-              "recovery (the number of the recovery under way while stalled, else 0); on change and at 1 Hz"),
+              "recovery (while stalled, which recovery of the goal is under way: 1, 2, ...; else 0); on change and at 1 Hz"),
         *_diagnostics()],
     "q500m_base": [
         Topic("/cmd_vel", "geometry_msgs/msg/Twist", "live", "in",

@@ -87,4 +87,16 @@ def test_verdicts_catch_growing_memory_and_a_falling_rate():
     assert not grown["memory"]["risk_fusion"]["ok"] and abs(grown["memory"]["risk_fusion"]["growth"] - 0.3) < 1e-9
     assert not grown["rates"]["/lrm/risk/fused"]["ok"]
     text = soak_markdown(report(260.0, 7.0), grown, chaos=True)
-    assert "| risk_fusion | 200.0 | 260.0 | +30.0% | 0 |" in text and "NO" in text
+    assert "| risk_fusion | 10.0 | 200.0 | 260.0 | +30.0% | 0 |" in text and "NO" in text
+
+
+def test_a_node_restarted_after_the_mark_is_judged_in_its_latest_life():
+    r = report(205.0, 10.0)
+    # Killed at 2000 s (chaos): its old process grew to 300 MB, the new one starts at 150 and stays there.
+    r["nodes"]["risk_fusion"]["rss_mb"] = [[t, 200.0 + t / 20.0 if t < 2000 else 150.0] for t in range(0, 3601, 10)]
+    r["nodes"]["risk_fusion"]["lives"] = [0.0, 2000.0]
+    checked = verdicts(r)["memory"]["risk_fusion"]
+    assert checked["from_s"] == 2060.0 and checked["at_mark_mb"] == 150.0 and checked["growth"] == 0.0
+    assert checked["ok"]
+    r["nodes"]["risk_fusion"]["lives"] = [0.0]  # the same numbers in one life: a drop, not growth
+    assert verdicts(r)["memory"]["risk_fusion"]["from_s"] == 600.0

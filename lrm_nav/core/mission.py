@@ -21,8 +21,8 @@ class MissionState(str, Enum):
 @dataclass(frozen=True)
 class MissionStatus:
     """One ``/lrm/mission/status`` message (a JSON string): ``mission`` the goal's id, ``goal`` [x, y, yaw]
-    or None, ``state``, ``reason`` (words for people), ``recovery`` the number of the recovery under way
-    for this goal while stalled (0 otherwise)."""
+    or None, ``state``, ``reason`` (words for people), ``recovery`` which recovery of this goal is under
+    way while stalled (1, 2, ... counting every one begun for the goal; 0 otherwise)."""
 
     mission: str
     goal: list | None

@@ -100,7 +100,7 @@ def soak(args) -> int:
     sampler_ = held.get("sampler")
     restarts = dict(sampler_.manager.restart_count) if sampler_ else {}
     report = soak_report(plan, sampler_, rec.contacts_by if rec else (0, 0, 0), out / "logs", recording, restarts,
-                         outages)
+                         outages, sampler_.manager.outage_count if sampler_ else None)
     checked = write_soak(out, report, args.chaos)
     print((out / "soak.md").read_text())
     print(f"soak: {len(plan.missions)} mission(s) in {report['ran_s'] / 60:.1f} min; wrote {out / 'soak.md'}, "

@@ -4,7 +4,7 @@ Each mission goes from where the chair is to a place drawn from the site's named
 discharge, the modules; into or out of a module through its door), people walking, ``--chaos`` allowed on
 top, until the time is up (the mission under way then is finished). Every 10 s it samples each node's
 resident memory and CPU from ``/proc`` and the rate of each layer, the fused map and ``/cmd_vel``; at the
-end it writes ``soak.json`` (INTERFACES.md, "The soak run"), ``soak.md`` and ``soak.png``.
+end it writes ``soak.json`` (docs/INTERFACES.md, "The soak run"), ``soak.md`` and ``soak.png``.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ ZONES = ("triage", "staging", "discharge")
 # change of each live rate from the start of the run to its end.
 MAX_MEMORY_GROWTH = 0.10
 MAX_RATE_CHANGE = 0.10
+WARM_UP = 60.0  # s: a restarted node's first minute (imports, numba caches, first frames) is not growth
 HARNESS = "lrm_bringup"  # the bring-up's own process: the lifecycle manager, the mission runner, the recorder
 
 
@@ -132,7 +133,10 @@ class SoakSampler:
         self.manager = manager
         self.plan = plan
         plan.begin()
-        self.nodes = {name: {"rss_mb": [], "cpu": []} for name in [*self.procs, HARNESS]}
+        # Beyond the contract's rss_mb and cpu: "lives", the time each process of the node was first sampled
+        # (a node restarted by chaos starts a new life; its memory is judged in its latest one).
+        self.nodes = {name: {"rss_mb": [], "cpu": [], "lives": []} for name in [*self.procs, HARNESS]}
+        self._pid: dict = {}
         self.rates = {topic: [] for topic in RATE_TOPICS}
         self._counts = dict.fromkeys(RATE_TOPICS, 0)
         self._counted = dict.fromkeys(RATE_TOPICS, 0)
@@ -161,6 +165,9 @@ class SoakSampler:
             if got is None:
                 continue
             rss, cpu = got
+            if self._pid.get(name) != pid:
+                self._pid[name] = pid
+                bounded_append(self.nodes[name]["lives"], round(t, 1))
             bounded_append(self.nodes[name]["rss_mb"], [round(t, 1), round(rss, 1)])
             last = self._last_cpu.get(name)
             if last is not None and last[0] == pid and t > last[2]:
@@ -192,8 +199,8 @@ def folder_mb(path) -> float:
 
 
 def soak_report(plan: SoakPlan, sampler: SoakSampler | None, contacts: tuple, logs, recording, restarts: dict,
-                outages: list) -> dict:
-    """soak.json's content (INTERFACES.md, "The soak run"), plus restarts, outages and log size per node."""
+                outages: list, outage_count: int | None = None) -> dict:
+    """soak.json's content (docs/INTERFACES.md, "The soak run"), plus restarts, outages and log size per node."""
     logs = Path(logs)
     return {
         "minutes": plan.minutes,
@@ -205,8 +212,9 @@ def soak_report(plan: SoakPlan, sampler: SoakSampler | None, contacts: tuple, lo
         "disk_mb": {"logs": round(folder_mb(logs), 2), "recording": round(folder_mb(recording), 2)},
         "log_mb": {p.stem: round(p.stat().st_size / 1e6, 3) for p in sorted(logs.glob("*.log"))},
         "restarts": restarts,
+        "outage_count": outage_count if outage_count is not None else len(outages),
         "outages": [{"node": o.node, "why": o.why, "held_s": None if o.held is None else round(o.held, 1)}
-                    for o in outages],
+                    for o in outages],  # the newest the lifecycle manager keeps (lifecycle_manager.KEEP_OUTAGES)
     }
 
 
@@ -232,9 +240,12 @@ def verdicts(report: dict) -> dict:
     memory = {}
     for name, series in report["nodes"].items():
         rss = series["rss_mb"]
-        at_mark, at_end = value_at(rss, mark), (rss[-1][1] if rss else None)
-        growth = None if not at_mark or at_end is None else (at_end - at_mark) / at_mark
-        memory[name] = {"at_mark_mb": at_mark, "at_end_mb": at_end, "growth": growth,
+        # Judged in the node's latest life: from the mark, or from a minute into a life begun after it.
+        born = max(series.get("lives") or [0.0])
+        start = mark if born <= mark else born + WARM_UP
+        at_mark, at_end = value_at(rss, start), (rss[-1][1] if rss else None)
+        growth = None if not at_mark or at_end is None or start > rss[-1][0] else (at_end - at_mark) / at_mark
+        memory[name] = {"from_s": round(start, 1), "at_mark_mb": at_mark, "at_end_mb": at_end, "growth": growth,
                         "ok": growth is not None and growth < MAX_MEMORY_GROWTH,
                         "restarts": report["restarts"].get(name, 0)}
     rates = {}
@@ -261,12 +272,14 @@ def soak_markdown(report: dict, checked: dict, chaos: bool) -> str:
     minutes = report["ran_s"] / 60.0
     lines = [f"# Soak: {minutes:.1f} min{' with chaos' if chaos else ''}", "",
              f"Memory (resident MB) at {checked['mark_s'] / 60:.1f} min and at the end, growth between "
-             f"(target under {MAX_MEMORY_GROWTH:.0%}); a restarted node (chaos) is measured in its latest life.", "",
-             "| node | MB at mark | MB at end | growth | restarts | mean CPU (cores) | log (MB) | ok |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             f"(target under {MAX_MEMORY_GROWTH:.0%}); a node restarted after that (chaos) is measured in its "
+             f"latest life, from {WARM_UP:.0f} s into it (\"from\").", "",
+             "| node | from (min) | MB then | MB at end | growth | restarts | mean CPU (cores) | log (MB) | ok |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name, m in checked["memory"].items():
         cpu = [v for _, v in report["nodes"][name]["cpu"]]
-        lines.append(f"| {name} | {_fmt(m['at_mark_mb'])} | {_fmt(m['at_end_mb'])} | {_fmt(m['growth'], '+.1%')} | "
+        lines.append(f"| {name} | {m['from_s'] / 60:.1f} | {_fmt(m['at_mark_mb'])} | {_fmt(m['at_end_mb'])} | "
+                     f"{_fmt(m['growth'], '+.1%')} | "
                      f"{m['restarts']} | {_fmt(sum(cpu) / len(cpu) if cpu else None, '.2f')} | "
                      f"{_fmt(report['log_mb'].get(name), '.3f')} | {'yes' if m['ok'] else 'NO'} |")
     lines += ["", f"Rates (Hz), mean of the run's first and last fifth (target: within {MAX_RATE_CHANGE:.0%}; the "
@@ -287,7 +300,8 @@ def soak_markdown(report: dict, checked: dict, chaos: bool) -> str:
     c = report["contacts"]
     lines += ["", "Contacts: " + ", ".join(f"{kind.words} {c[kind.value]}" for kind in Contact) + ".",
               f"Disk: logs {report['disk_mb']['logs']:.1f} MB, recording {report['disk_mb']['recording']:.1f} MB.",
-              f"Outages: {len(report['outages'])} (chair held until every node was active again)."]
+              f"Outages: {report.get('outage_count', len(report['outages']))} (chair held until every node was "
+              "active again)."]
     return "\n".join(lines) + "\n"
 
 

@@ -109,9 +109,10 @@ class BagWriter:
         self._writer.open()
         self._connections: dict = {}
 
-    def write(self, topic: str, msg, timestamp_ns: int, qos=None) -> None:
-        """Write ``msg`` on ``topic``; ``qos`` (a rclpy QoSProfile) is recorded as the topic's offered QoS
-        with its first message (a latched map is then replayed latched)."""
+    def write(self, topic: str, msg, timestamp_ns: int, qos=None, data: bytes | None = None) -> int:
+        """Write ``msg`` on ``topic`` (``data``: its CDR bytes, when the caller has them already); ``qos``
+        (a rclpy QoSProfile) is recorded as the topic's offered QoS with its first message (a latched map is
+        then replayed latched). Returns the bytes written."""
         from rclpy.serialization import serialize_message
 
         if topic not in self._connections:
@@ -120,7 +121,9 @@ class BagWriter:
             self._connections[topic] = self._writer.add_connection(topic, f"{module}/msg/{name}",
                                                                    typestore=self._typestore,
                                                                    offered_qos_profiles=offered)
-        self._writer.write(self._connections[topic], int(timestamp_ns), serialize_message(msg))
+        data = serialize_message(msg) if data is None else data
+        self._writer.write(self._connections[topic], int(timestamp_ns), data)
+        return len(data)
 
     def close(self) -> None:
         self._writer.close()
@@ -180,16 +183,16 @@ class TopicRecorder:
                 self._last_latched[topic] = msg
             if self.writer is None or (self._seen[topic] - 1) % spec.every != 0:
                 return
-            size = len(serialize_message(msg)) if self.max_bytes is not None else 0
-            if self.max_bytes is not None and self._bytes + size > (self.max_bytes / 2 if self.rotate else self.max_bytes):
+            data = serialize_message(msg)  # once: measured here, written as it is
+            if self.max_bytes is not None and self._bytes + len(data) > (self.max_bytes / 2 if self.rotate
+                                                                          else self.max_bytes):
                 if not self.rotate:
                     self.writer.close()
                     self.writer, self.full = None, True
                     self._say(f"recording stopped at its size limit of {self.max_bytes / 1e6:.0f} MB: {self.path}")
                     return
                 self._next_split()
-            self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds, spec.qos)
-            self._bytes += size
+            self._bytes += self.writer.write(topic, msg, self._node.get_clock().now().nanoseconds, spec.qos, data)
             self.counts[topic] += 1
 
     def _next_split(self) -> None:
@@ -204,7 +207,7 @@ class TopicRecorder:
         self._bytes = 0
         stamp = self._node.get_clock().now().nanoseconds
         for topic, msg in self._last_latched.items():
-            self.writer.write(topic, msg, stamp, self._topics[topic].qos)
+            self._bytes += self.writer.write(topic, msg, stamp, self._topics[topic].qos)
 
     def close(self) -> None:
         with self._lock:

@@ -104,9 +104,10 @@ def plan_settings(grid, base_study: StudySettings, top: Path, trials, args) -> t
             for old in (run.folder / "paths").glob("*.npy"):
                 old.unlink()
         (run.folder / "paths").mkdir(exist_ok=True)
-        done = {(r["method"], r["rho"], r["index"]) for r in read_runs(csv_path)}
+        # A run is done when its row is for the same world (a changed answer rule can redraw a trial's world).
+        done = {(r["method"], r["rho"], r["index"], r["world_seed"]) for r in read_runs(csv_path)}
         for trial in trials:
-            todo = tuple(m for m in args.methods if (m, trial.rho, trial.index) not in done)
+            todo = tuple(m for m in args.methods if (m, trial.rho, trial.index, trial.world_seed) not in done)
             if todo:
                 keep = todo if (trial.rho, trial.index) in drawn else ()
                 tasks.append(Task(trial, todo, run.study, args.max_time, keep, tag))

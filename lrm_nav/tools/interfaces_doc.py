@@ -121,6 +121,25 @@ fails when this file is out of date.
 """
 
 
+SOAK = """\
+## The soak run
+
+`scripts/demo --soak MINUTES` (`--chaos` allowed: a random layer node or the safety monitor killed every 30 to
+90 s) runs the demo's node graph carrying missions between the site's named places (triage, staging,
+discharge, the modules, through their doors) until the time is up (the mission under way then is finished),
+then writes `out/soak/soak.md`, `out/soak/soak.png` (memory and rates over time) and `out/soak/soak.json`:
+`{"minutes": M, "nodes": {NAME: {"rss_mb": [[t_s, mb], ...], "cpu": [[t_s, cores], ...], "lives": [t_s, ...]}},
+"rates_hz": {TOPIC: [[t_s, hz], ...]}, "missions": [{"from": P, "to": Q, "outcome": "reached" | "aborted" |
+"timeout", "reason": TEXT, "time_s": T, ...}], "contacts": {"structure": N, "chair_into_person": N,
+"person_into_chair": N}, "disk_mb": {"logs": L, "recording": R}, ...}`, samples every 10 s, `t_s` from the
+start. Beyond the contract: `lives` (when each process of a node was first sampled: chaos restarts start new
+ones), `ran_s`, per-node `log_mb`, `restarts`, `outage_count` and the newest `outages`, and per mission its
+start, stalls, recoveries, path, clearance, contacts and safety stops. The recording (`out/soak/recording/`)
+keeps its newest two splits of `--record-limit-mb` / 2 each (default 1000 MB in all; the demo's own bag stops
+at the limit instead).
+"""
+
+
 def _value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -170,6 +189,7 @@ def render() -> str:
                 "Jazzy install; the same console script from the Python environment elsewhere. Every parameter "
                 "is read-only once the node runs, but those marked."]
     sections += [executable_section(name) for name in EXECUTABLES]
+    sections.append(SOAK.rstrip())
     return "\n\n".join(sections) + "\n"
 
 

@@ -91,7 +91,7 @@ class Decision:
     plan: np.ndarray | None = None  # (h, 3) the optimal rollout
     route: np.ndarray | None = None  # (n, 2)
     target: tuple | None = None
-    recovery: int = 0  # while stalled: the number of the recovery under way for this goal
+    recovery: int = 0  # while stalled: which recovery of this goal is under way (1, 2, ...; never reset)
 
 
 class NavigationController:
@@ -243,7 +243,7 @@ class NavigationController:
             self._track_afresh()
             self.stall.recovered()
             self.driven.truncate_at(pose[0], pose[1])  # the way it came stays there for the next back-up
-        return Decision(command, State.STALLED, reason, route=self.route, recovery=recovery.attempt)
+        return Decision(command, State.STALLED, reason, route=self.route, recovery=self.recoveries)
 
     def _note(self, decision: Decision, in_clearance: bool, pose, velocity=(0.0, 0.0)) -> Decision:
         """Keep what this cycle saw (for a stall's reason) and how near the goal the chair has got."""
