@@ -377,11 +377,19 @@ class SafetyMonitor:
             return SafetyVerdict(0.0, 0.0, SafetyState.STOP, "cannot stop short of an obstacle at this speed: "
                                  "braking", nearest, 0.0)
         if counts[distance <= zones.stop_distance].sum() >= need:
-            w_out = w if w and self._turn_clears(xy, counts, distance, w) else 0.0
-            why = "turning in place away" if w_out else "stopped"
-            return SafetyVerdict(0.0, w_out, SafetyState.STOP,
+            # Only a motion that takes the outline away from what is this near passes, slowly: backing off a
+            # person pressed against the front, or a turn away from a jamb. Anything else would hold the
+            # chair and whoever is in front of it in each other's way for good.
+            v_away = max(-zones.slowdown_speed, min(zones.slowdown_speed, v))
+            if v_away and self._moves_away(xy, distance, v_away, w):
+                v_out, w_out, why = v_away, w, "backing away" if v_away < 0.0 else "moving away"
+            elif w and self._moves_away(xy, distance, 0.0, w):
+                v_out, w_out, why = 0.0, w, "turning in place away"
+            else:
+                v_out, w_out, why = 0.0, 0.0, "stopped"
+            return SafetyVerdict(v_out, w_out, SafetyState.STOP,
                                  f"obstacle within stop_distance {zones.stop_distance} m: {why}", nearest,
-                                 _scale(v, w, 0.0, w_out))
+                                 _scale(v, w, v_out, w_out))
         limits: list[tuple[float, SafetyState, str]] = []  # (speed factor, state, reason)
 
         def held_to(speed: float) -> float:
@@ -486,14 +494,17 @@ class SafetyMonitor:
         # Steps before the first hit are clear: at this fraction of the speed that hit comes at the horizon.
         return max(0.0, (first - self.APPROACH_STEP) / zones.time_to_collision)
 
-    def _turn_clears(self, xy, counts, distance, w: float) -> bool:
-        """Whether turning in place at ``w`` for a moment brings no part of the outline nearer the points
-        that are in the stop zone."""
-        near = distance <= self.settings.zones.stop_distance
-        # Finely: a corner sweeping past a point comes nearest between coarse samples.
-        turned = poses_along(0.0, w, np.linspace(0.0, self.TURN_LOOKAHEAD, 16)[1:])
-        after = outline_distance(in_frame(xy[near], turned), self._outline)
-        return bool((after >= distance[near][None, :] - 1e-3).all())
+    def _moves_away(self, xy, distance, v: float, w: float) -> bool:
+        """Whether driving at (v, w) for a moment brings the outline no nearer any point in the stop zone
+        and no other point into it (swept finely: a corner passing a point comes nearest between coarse
+        samples)."""
+        stop = self.settings.zones.stop_distance
+        reach = abs(v) * self.TURN_LOOKAHEAD + stop + max(self._outline[:2])  # points a moment's sweep can meet
+        watched = distance <= reach
+        moved = poses_along(v, w, np.linspace(0.0, self.TURN_LOOKAHEAD, 16)[1:])
+        after = outline_distance(in_frame(xy[watched], moved), self._outline)
+        floor = np.minimum(distance[watched], stop)[None, :] - 1e-3
+        return bool((after >= floor).all())
 
 
 _RESTRICTION = {state: i for i, state in enumerate(SafetyState)}

@@ -188,13 +188,28 @@ def test_a_point_in_the_stop_zone_never_lets_a_command_bring_the_outline_nearer(
     verdict = m.check(v, w, 0.0)
     if not near.any():
         return
-    assert verdict.state is SafetyState.STOP and verdict.v == 0.0
-    # What it lets through (at most a turn in place) brings no part of the outline nearer those points.
+    assert verdict.state is SafetyState.STOP and abs(verdict.v) <= 0.3 + 1e-9  # slowly, if at all
+    # What it lets through (backing or turning away) brings no part of the outline nearer those points.
     before = outline_distance(points[near], (1.1, 0.62, 0.0))
     for t in (0.05, 0.1, 0.2, 0.3):
         after = outline_distance(in_frame(points[near], poses_along(verdict.v, verdict.w, np.array([t]))),
                                  (1.1, 0.62, 0.0))[0]
         assert (after >= before - 1e-3).all()
+
+
+def test_a_person_pressed_against_the_front_lets_the_chair_back_away_slowly_but_not_drive_on():
+    # The soak run's deadlock: a person who does not see the chair stands pressed against its front at a
+    # door; the stop zone held every command, the recovery's back-up included, so neither could ever move.
+    person = [(0.58, y) for y in (-0.1, 0.0, 0.1)]  # 3 cm ahead of the front
+    m = _monitor_with_points(person)
+    forward = m.check(0.3, 0.0, 0.0)
+    assert forward.state is SafetyState.STOP and (forward.v, forward.w) == (0.0, 0.0) and forward.protective
+    back = m.check(-0.5, 0.0, 0.0)
+    assert back.state is SafetyState.STOP and back.v == -0.3 and "backing away" in back.reason
+    assert not back.protective  # not braked: the back-up must happen
+    # With someone right behind too (seen a moment ago, remembered), backing away is no way out either.
+    boxed = _monitor_with_points(person + [(-0.58, 0.0), (-0.58, 0.1), (-0.58, -0.1)])
+    assert boxed.check(-0.3, 0.0, 0.0).v == 0.0
 
 
 def test_something_coming_at_the_chair_is_given_the_room_it_closes_while_the_chair_stops():
