@@ -145,7 +145,7 @@ class SafetyVerdict:
     def protective(self) -> bool:
         """Whether this is a protective stop: the command zeroed by a stopping rule, which the base brakes
         for at emergency_decel (ISO 13482's protective stop) rather than with the ride's jerk limit."""
-        # A stop that lets a turn in place through is not braked: the turn must happen.
+        # A stop that lets a motion away through (a back-off, a turn) is not braked: it must happen.
         return self.state.value in PROTECTIVE and self.v == 0.0 and self.w == 0.0
 
     def as_status(self) -> dict:
@@ -206,7 +206,7 @@ class SafetyMonitor:
 
     # The approach rule moves the outline along the command in steps of this (s).
     APPROACH_STEP = 0.1
-    # A turn in place is judged by where the outline is after this much of it (s).
+    # A motion away in the stop zone is judged by where the outline is after this much of it (s).
     TURN_LOOKAHEAD = 0.3
     # Faster than slowdown_speed by more than this within slowdown_distance: a protective stop (m/s).
     OVERSPEED = 0.1
