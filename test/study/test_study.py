@@ -6,6 +6,7 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from lrm_nav.study.cli import main
 from lrm_nav.study.report import FIELDS, paired, read_runs, summarise
@@ -171,3 +172,23 @@ def test_a_swept_resolution_moves_the_sites_lattice_and_the_study_drives_field_s
     trial = make_trials(1, [1.0], 0, LAYOUT)[0]
     setting = trial_setting(trial, load_study())
     assert run_stack(setting, "noisy_or").drive == setting.field.driver.drive
+
+
+def test_table_cells_are_the_hand_computed_figures():
+    # Three runs of one method at one density, their Table I cells worked out by hand.
+    base = {"method": "noisy_or", "rho": 1.0, "outcome": "success", "success": 1}
+    rows = [{**base, "index": 0, "spl": 1.0, "clearance_m": 0.5, "collided": 0, "collisions": 0,
+             "high_risk_entry": 0, "peak_risk": 0.1},
+            {**base, "index": 1, "spl": 0.8, "clearance_m": 0.3, "collided": 1, "collisions": 2,
+             "high_risk_entry": 1, "peak_risk": 0.6},
+            {**base, "index": 2, "spl": 0.6, "clearance_m": 0.1, "collided": 1, "collisions": 4,
+             "high_risk_entry": 1, "peak_risk": 0.8}]
+    table, numbers = summarise(rows, [1.0], ["noisy_or"])
+    cells = {line[0]: line[2] for line in table}
+    # SPL mean 0.8, population std sqrt(((0.2)^2 + 0 + (0.2)^2) / 3) = 0.163; clearance 0.3 +- 0.163.
+    assert cells["SPL"] == "0.80 ± 0.16" and cells["Obstacle clearance (m)"] == "0.30 ± 0.16"
+    assert cells["Collision Rate (%)"] == "66.7"  # 2 of 3 runs collided
+    assert cells["Collisions"] == "3.00 ± 1.00"  # over the runs that collided: 2 and 4
+    assert cells["High-Risk Zone Entry Rate (%)"] == "66.7"
+    assert cells["Conditional Peak Risk"] == "0.70 ± 0.10"  # over the runs that entered: 0.6 and 0.8
+    assert numbers[("SPL", 1.0, "noisy_or")] == pytest.approx(0.8)
