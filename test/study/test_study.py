@@ -71,15 +71,28 @@ def test_table_has_the_papers_layout_and_sane_values():
 def test_resume_skips_what_is_done(tmp_path):
     out = tmp_path / "study"
     out.mkdir()
-    rows = fake_rows()
+    from lrm_nav.study.runner import trial_answer
+
+    # The runs of the trials make_trials(6, [1.0, 2.0], 0, ...) gives (indices 0..5 per density, each with
+    # its world, as the study draws it), all done already.
+    worlds = {(t.rho, t.index): t.world_seed for t in make_trials(6, [1.0, 2.0], 0, LAYOUT, answer=trial_answer)}
+    rows = [{**r, "world_seed": worlds[(r["rho"], r["index"])]} for r in fake_rows()]
     with (out / "runs.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=FIELDS)
         writer.writeheader()
-        # The runs that make_trials(6, [1.0, 2.0], 0, ...) would give: indices 0..5 per density.
         writer.writerows(rows)
     assert main(["--runs", "6", "--densities", "1.0", "2.0", "--methods", "noisy_or", "none", "--resume",
                  "--out", str(out), "--workers", "1"]) == 0
     assert len(read_runs(out / "runs.csv")) == len(rows)  # nothing was run again
+    # A row of another world for the same index (a trial since redrawn) is not taken as done.
+    stale = [{**r, "world_seed": r["world_seed"] + 1} if r["index"] == 0 and r["rho"] == 1.0 else r for r in rows]
+    with (out / "runs.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(stale)
+    assert main(["--runs", "6", "--densities", "1.0", "2.0", "--methods", "noisy_or", "none", "--resume",
+                 "--out", str(out), "--workers", "1", "--max-time", "5"]) == 0
+    assert len(read_runs(out / "runs.csv")) == len(rows) + 2  # that trial's two methods, run again
     assert (out / "table.md").read_text().count("|") > 50 and (out / "metrics.png").exists()
 
 
