@@ -209,7 +209,7 @@ def soak_report(plan: SoakPlan, sampler: SoakSampler | None, contacts: tuple, lo
         "rates_hz": sampler.rates if sampler else {},
         "missions": plan.missions,
         "contacts": {kind.value: int(n) for kind, n in zip(Contact, list(contacts) + [0] * len(Contact))},
-        "disk_mb": {"logs": round(folder_mb(logs), 2), "recording": round(folder_mb(recording), 2)},
+        "disk_mb": {"logs": round(folder_mb(logs), 3), "recording": round(folder_mb(recording), 3)},
         "log_mb": {p.stem: round(p.stat().st_size / 1e6, 3) for p in sorted(logs.glob("*.log"))},
         "restarts": restarts,
         "outage_count": outage_count if outage_count is not None else len(outages),

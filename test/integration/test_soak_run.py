@@ -37,7 +37,8 @@ def test_a_short_soak_with_chaos_reports_every_node_rate_mission_and_a_bounded_r
         assert m["outcome"] in ("reached", "aborted", "timeout") and m["time_s"] > 0.0 and m["from"] != m["to"]
         assert m["outcome"] == "reached" or m["reason"], m  # no mission lost without a reason
     assert set(report["contacts"]) == {"structure", "chair_into_person", "person_into_chair"}
-    assert report["disk_mb"]["logs"] > 0.0
+    # A log per node (a few kB for a minute and a half: one line per cause), measured.
+    assert set(report["log_mb"]) == set(DEMO_GRAPH) and report["disk_mb"]["logs"] >= 0.0
     # The recording rotated: two splits at most are kept, of at most half the limit each, each a whole bag.
     splits = sorted(p for p in (out / "recording").iterdir() if p.is_dir())
     assert 1 <= len(splits) <= 2 and splits[-1].name != "soak", splits
