@@ -161,7 +161,6 @@ class TopicRecorder:
         self.counts = dict.fromkeys(topics, 0)
         self.max_bytes = None if max_mb is None else float(max_mb) * 1e6
         self.rotate = rotate
-        self.full = False  # the limit was met and recording stopped (without rotate)
         self._bytes = 0  # serialised bytes in the current split
         self._say = say or (lambda text: node.get_logger().warning(text))
         self._latched = {t for t, spec in topics.items() if spec.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL}
@@ -188,7 +187,7 @@ class TopicRecorder:
                                                                           else self.max_bytes):
                 if not self.rotate:
                     self.writer.close()
-                    self.writer, self.full = None, True
+                    self.writer = None
                     self._say(f"recording stopped at its size limit of {self.max_bytes / 1e6:.0f} MB: {self.path}")
                     return
                 self._next_split()

@@ -47,15 +47,22 @@ def _shared_parameters(name: str) -> list:
     return [p for cls in classes for p in parameters(getattr(importlib.import_module(module), cls))]
 
 
+def _source(executable: str, config) -> tuple:
+    """(path, the values it sets, the parameters it may set, its section) of ``executable``'s own params
+    file, or of a SHARED file by its name (a ``/**`` section)."""
+    if executable in SHARED:
+        path = Path(config) / executable
+        _, values, _ = read_params([path], "any") if path.exists() else ({}, {}, [])
+        return path, values, _shared_parameters(executable), "/**"
+    path = Path(config) / params_file(executable)
+    values, _, _ = read_params([path], executable) if path.exists() else ({}, {}, [])
+    return path, values, parameters(settings_class(executable)), executable
+
+
 def restated(executable: str, config=CONFIG) -> list:
     """The names in ``executable``'s own params file (or in a SHARED file, by its name) whose value is its
     field's default."""
-    if executable in SHARED:
-        _, values, _ = read_params([Path(config) / executable], "any")
-        params = _shared_parameters(executable)
-    else:
-        values, _, _ = read_params([Path(config) / params_file(executable)], executable)
-        params = parameters(settings_class(executable))
+    _, values, params, _ = _source(executable, config)
     defaults = {p.name: p.default for p in params}
     return [name for name, value in values.items() if name in defaults and same(value, defaults[name])]
 
@@ -77,14 +84,7 @@ def _yaml(value) -> str:
 
 def render(executable: str, config=CONFIG) -> str:
     """The file's text: ``executable``'s own params file, or a SHARED file by its name (a ``/**`` section)."""
-    if executable in SHARED:
-        path = Path(config) / executable
-        _, own, _ = read_params([path], "any") if path.exists() else ({}, {}, [])
-        params, section = _shared_parameters(executable), "/**"
-    else:
-        path = Path(config) / params_file(executable)
-        own, _, _ = read_params([path], executable) if path.exists() else ({}, {}, [])
-        params, section = parameters(settings_class(executable)), executable
+    path, own, params, section = _source(executable, config)
     defaults = {p.name: p.default for p in params}
     shared_in = {}  # parameter -> the shared file that sets it
     for name in SHARED_FILES:
