@@ -500,7 +500,9 @@ class SafetyMonitor:
         samples)."""
         stop = self.settings.zones.stop_distance
         reach = abs(v) * self.TURN_LOOKAHEAD + stop + max(self._outline[:2])  # points a moment's sweep can meet
-        watched = distance <= reach
+        # A turn in place is judged on the points already in the zone alone, as it always was; a motion that
+        # travels must also bring no other point into the zone.
+        watched = distance <= (reach if v else stop)
         moved = poses_along(v, w, np.linspace(0.0, self.TURN_LOOKAHEAD, 16)[1:])
         after = outline_distance(in_frame(xy[watched], moved), self._outline)
         floor = np.minimum(distance[watched], stop)[None, :] - 1e-3
