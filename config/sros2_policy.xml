@@ -117,6 +117,10 @@
             <topic>/cam_left/depth/image_raw</topic>
             <topic>/cam_right/color/camera_info</topic>
             <topic>/cam_right/depth/image_raw</topic>
+            <topic>/cam_side_left/color/camera_info</topic>
+            <topic>/cam_side_left/depth/image_raw</topic>
+            <topic>/cam_side_right/color/camera_info</topic>
+            <topic>/cam_side_right/depth/image_raw</topic>
             <topic>/clock</topic>
             <topic>/lrm/risk/static</topic>
             <topic>/odom</topic>
@@ -267,6 +271,10 @@
             <topic>/cam_left/depth/image_raw</topic>
             <topic>/cam_right/color/camera_info</topic>
             <topic>/cam_right/depth/image_raw</topic>
+            <topic>/cam_side_left/color/camera_info</topic>
+            <topic>/cam_side_left/depth/image_raw</topic>
+            <topic>/cam_side_right/color/camera_info</topic>
+            <topic>/cam_side_right/depth/image_raw</topic>
             <topic>/clock</topic>
             <topic>/cmd_vel_nav</topic>
             <topic>/imu</topic>
@@ -304,6 +312,14 @@
             <topic>/cam_right/color/image_raw</topic>
             <topic>/cam_right/depth/image_raw</topic>
             <topic>/cam_right/segmentation/image_raw</topic>
+            <topic>/cam_side_left/color/camera_info</topic>
+            <topic>/cam_side_left/color/image_raw</topic>
+            <topic>/cam_side_left/depth/image_raw</topic>
+            <topic>/cam_side_left/segmentation/image_raw</topic>
+            <topic>/cam_side_right/color/camera_info</topic>
+            <topic>/cam_side_right/color/image_raw</topic>
+            <topic>/cam_side_right/depth/image_raw</topic>
+            <topic>/cam_side_right/segmentation/image_raw</topic>
             <topic>/diagnostics</topic>
             <topic>/field_sim/transition_event</topic>
             <topic>/imu</topic>

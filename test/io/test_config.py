@@ -33,7 +33,8 @@ def test_every_params_file_in_config_belongs_to_an_executable_or_is_shared():
 
 
 def test_the_shared_files_reach_every_node_that_has_their_parameters(tmp_path):
-    rig = yaml.safe_load((CONFIG / "camera_rig.yaml").read_text())["/**"]["ros__parameters"]
+    rig_file = yaml.safe_load((CONFIG / "camera_rig.yaml").read_text())
+    rig = rig_file["/**"]["ros__parameters"]
     # The shipped envelope sets nothing (its values are the defaults); a deployment's sets what it changes.
     envelope = {"max_decel": 0.9, "max_tilt_deg": 7.0}
     (tmp_path / "q500m_envelope.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": envelope}}))
@@ -41,17 +42,23 @@ def test_the_shared_files_reach_every_node_that_has_their_parameters(tmp_path):
     for executable in EXECUTABLES:
         files = [CONFIG / own_file(executable), CONFIG / "camera_rig.yaml", tmp_path / "q500m_envelope.yaml"]
         flat = to_flat(load_settings(settings_class(executable), executable, files))
-        for shared in (rig, envelope):
+        own_rig = rig_file.get(executable, {}).get("ros__parameters", {})
+        for shared in (rig, own_rig, envelope):
             for key, value in shared.items():
-                if key in flat or (key == "cameras" and "cameras" in flat):
+                if key in flat:
                     got = flat[key]
                     assert list(got) == value if isinstance(value, list) else got == value, (executable, key)
                     reached.add((executable, key))
     assert {("q500m_base", "max_decel"), ("field_sim", "max_decel"), ("mppi_controller", "max_decel"),
-            ("safety_monitor", "max_tilt_deg")} <= reached
+            ("safety_monitor", "max_tilt_deg"), ("field_sim", "cam_side_left.xyz"),
+            ("terrain_layer", "cam_left.rpy")} <= reached
+    assert ("terrain_layer", "cam_side_left.xyz") not in reached  # not one of its cameras
     stack = load_stack()
-    assert stack.terrain.camera.rig == stack.dynamic.camera.rig
+    # The semantic layer reads the forward pair; the depth consumers the side cameras too, on the same mounts.
     assert stack.terrain.camera.rig.cameras == ("cam_left", "cam_right")
+    assert stack.dynamic.camera.rig.cameras == stack.safety.safety.rig.cameras == \
+        ("cam_left", "cam_right", "cam_side_left", "cam_side_right")
+    assert all(stack.terrain.camera.rig.mount(ns) == stack.safety.safety.rig.mount(ns) for ns in ("cam_left", "cam_right"))
 
 
 def test_precedence_is_rcls(tmp_path):

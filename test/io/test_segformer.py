@@ -113,6 +113,8 @@ def test_the_layer_from_logit_resolution_agrees_with_the_full_upsample(exported)
         sim = FieldSimulation(world, settings, start)
         base = sim.base_pose()
         for shot in sim.shoot(float(i), base):
+            if shot.camera not in stage.cameras:
+                continue  # a side camera: depth only, not the semantic layer's
             depth = shot.depth_mm.astype(np.float32) / 1000.0
             depth[shot.depth_mm == 0] = np.nan
             camera = stage.cameras[shot.camera]
