@@ -199,27 +199,48 @@ def bench_real_scores(repeats: int) -> None:
               f"{agree:.0%} of diagonal score neighbours agree")
 
 
-def feed_cameras(cameras: int) -> None:
+def feed_cameras(cameras: int, transport: str = "raw") -> None:
     """Publish 640x480 colour, depth and camera_info at 20 Hz per camera, with /odom, until killed: the
-    camera drivers of ``bench_node_rate``, in a process of their own as a driver would be."""
+    camera drivers of ``bench_node_rate``, in a process of their own as a driver would be. ``transport``
+    compressed: image_transport's compressed colour (JPEG) and compressedDepth, encoded once (the scene
+    does not change), so the node's decoding is what the comparison with raw measures."""
     import rclpy
     from nav_msgs.msg import Odometry
     from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import CameraInfo, Image
+    from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 
     from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
-    from lrm_nav.io.image_msg import camera_info_msg, image_msg
+    from lrm_nav.io.image_msg import camera_info_msg, compressed_depth_msg, compressed_msg, image_msg
 
     _, k, depth, _ = scene_frame()
     rclpy.init()
     node = rclpy.create_node("bench_layers_cameras")
     names = CAMERAS[:cameras]
-    pubs = {ns: (node.create_publisher(Image, f"/{ns}/color/image_raw", IMAGE_RELIABLE_QOS),
-                 node.create_publisher(Image, f"/{ns}/depth/image_raw", IMAGE_RELIABLE_QOS),
+    compressed = transport == "compressed"
+    color_topic, depth_topic, kind = (("color/image_raw/compressed", "depth/image_raw/compressedDepth", CompressedImage)
+                                      if compressed else ("color/image_raw", "depth/image_raw", Image))
+    pubs = {ns: (node.create_publisher(kind, f"/{ns}/{color_topic}", IMAGE_RELIABLE_QOS),
+                 node.create_publisher(kind, f"/{ns}/{depth_topic}", IMAGE_RELIABLE_QOS),
                  node.create_publisher(CameraInfo, f"/{ns}/color/camera_info", IMAGE_RELIABLE_QOS)) for ns in names}
     odom_pub = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
     rgb = camera_image()
-    depth_mm = np.nan_to_num(depth * 1000.0).round()
+    depth_mm = np.nan_to_num(depth * 1000.0).round().astype(np.uint16)
+    if compressed:
+        color_once, depth_once = compressed_msg(rgb), compressed_depth_msg(depth_mm)
+
+        def color_of(stamp):
+            color_once.header.stamp = stamp
+            return color_once
+
+        def depth_of(stamp):
+            depth_once.header.stamp = stamp
+            return depth_once
+    else:
+        def color_of(stamp):
+            return image_msg(rgb, "rgb8", stamp=stamp)
+
+        def depth_of(stamp):
+            return image_msg(depth_mm, "16UC1", stamp=stamp)
 
     def feed():
         stamp = node.get_clock().now().to_msg()
@@ -229,8 +250,8 @@ def feed_cameras(cameras: int) -> None:
         odom_pub.publish(odom)
         for color_pub, depth_pub, info_pub in pubs.values():
             info_pub.publish(camera_info_msg(k, "", stamp))
-            color_pub.publish(image_msg(rgb, "rgb8", stamp=stamp))
-            depth_pub.publish(image_msg(depth_mm, "16UC1", stamp=stamp))
+            color_pub.publish(color_of(stamp))
+            depth_pub.publish(depth_of(stamp))
 
     node.create_timer(0.05, feed)  # 20 Hz per camera, as a RealSense at its lowest colour rate
     try:
@@ -242,9 +263,10 @@ def feed_cameras(cameras: int) -> None:
 CAMERAS = ["cam_left", "cam_right"]
 
 
-def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
-    """terrain_layer as a process on ``model``, fed 640x480 colour and depth at 20 Hz per camera over DDS
-    by a camera process: the rate of /lrm/risk/terrain it reaches, and the frames it dropped (newest kept)."""
+def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport: str = "raw") -> float:
+    """terrain_layer as a process on ``model`` (None: dynamic_layer), fed 640x480 colour and depth at 20 Hz
+    per camera over DDS by a camera process, as image_transport ``transport``: the rate of its grid it
+    reaches, and the frames it dropped (newest kept). Returns the rate."""
     import signal
     import subprocess
     import sys
@@ -260,7 +282,8 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     harness = BackgroundNode("bench_layers_probe")
     node = harness.node
     arrivals, drops = [], {}
-    node.create_subscription(OccupancyGrid, "/lrm/risk/terrain", lambda m: arrivals.append(time.monotonic()), LIVE_QOS)
+    layer = "terrain" if model is not None else "dynamic"
+    node.create_subscription(OccupancyGrid, f"/lrm/risk/{layer}", lambda m: arrivals.append(time.monotonic()), LIVE_QOS)
 
     def on_diag(msg):
         for status in msg.status:
@@ -270,15 +293,18 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     # The cameras in a process of their own, as their drivers are, with the Fast DDS profile for frame
     # publishers (lrm_nav.orchestration.dds: without it a third of the colour images never reached the node).
-    feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras)], start_new_session=True,
-                              env=frame_publisher_env(os.environ))
-    proc = NodeProcess("terrain_layer", params={"label_source": "segformer", "model_path": str(model), "rate": 30.0,
-                                                "cameras": CAMERAS[:cameras]},
-                       log_path=model.parent / "terrain_layer.log").start()
+    feeder = subprocess.Popen([sys.executable, __file__, "--feed", str(cameras), "--feed-transport", transport],
+                              start_new_session=True, env=frame_publisher_env(os.environ))
+    params = {"rate": 30.0, "cameras": CAMERAS[:cameras], "image_transport": transport}
+    if model is not None:
+        params.update(label_source="segformer", model_path=str(model))
+    executable = f"{layer}_layer"
+    proc = NodeProcess(executable, params=params,
+                       log_path=Path(tempfile.gettempdir()) / f"bench_{executable}.log").start()
     try:
         wait_for(lambda: len(arrivals) > 3, 120.0)
         time.sleep(1.0)  # past the first frames (numba and ONNX Runtime warm up)
-        start, n0 = time.monotonic(), len(arrivals)
+        n0 = len(arrivals)
         d0 = dict(drops)
         feeder0, node0, probe0 = _cpu_seconds(feeder.pid), _cpu_seconds(proc.proc.pid), time.process_time()
         time.sleep(seconds)
@@ -299,15 +325,34 @@ def bench_node_rate(model: Path, cameras: int, seconds: float) -> None:
     per_camera = {ns: (d1.get(f"frames_processed.{ns}", 0) - d0.get(f"frames_processed.{ns}", 0)) / seconds
                   for ns in CAMERAS[:cameras]}
     dropped = d1.get("frames_dropped", 0) - d0.get("frames_dropped", 0)
-    target = 15.0 if cameras == 1 else 10.0
-    print(f"  terrain_layer process, {cameras} camera(s) at 20 Hz, 640x480 over DDS, {model.name}: "
+    target = 15.0 if cameras == 1 or model is None else 10.0
+    print(f"  {executable} process, {cameras} camera(s) at 20 Hz, 640x480 {transport} over DDS, "
+          f"{model.name if model else 'depth'}: "
           f"{rate:5.1f} Hz published, {processed} frames processed and {dropped} dropped (newest kept) in "
           f"{seconds:.0f} s   target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
     # The processes share the 2 cores: the cameras' cost (building and serialising the images) is
     # cores the node's inference does not get.
     print("    fresh labels per camera: " + ", ".join(f"{ns} {hz:.1f} Hz" for ns, hz in per_camera.items()))
-    print(f"    cores busy: cameras {feeder_cpu:.2f}, terrain_layer {node_cpu:.2f}, this probe {probe_cpu:.2f} "
+    if len(per_camera) > 1 and min(per_camera.values()) > 0:
+        print(f"    fairness: the slower camera's fresh rate is {min(per_camera.values()) / max(per_camera.values()):.0%} "
+              "of the faster's   target >= 80%")
+    print(f"    cores busy: cameras {feeder_cpu:.2f}, {executable} {node_cpu:.2f}, this probe {probe_cpu:.2f} "
           f"(of {os.cpu_count()})")
+    return rate
+
+
+def bench_transports(device: str, seconds: float) -> int:
+    """terrain_layer (SegFormer-B0 int8, two cameras) and dynamic_layer (two cameras) over DDS, fed raw and
+    then compressed frames: each layer's rate with compressed input beside raw."""
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(scratch)
+        bench_terrain_update("B0", (256, 320), 3, device, folder, int8=True)
+        print("\nthe layers' rate, raw against compressed input:")
+        for model in (folder / "B0.int8.onnx", None):
+            rates = {t: bench_node_rate(model, 2, seconds, t) for t in ("raw", "compressed")}
+            print(f"    {'terrain' if model else 'dynamic'}_layer: compressed {rates['compressed']:.1f} Hz against raw "
+                  f"{rates['raw']:.1f} Hz (x{rates['compressed'] / max(rates['raw'], 1e-9):.2f})")
+    return 0
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -325,10 +370,15 @@ def main(argv=None) -> int:
     parser.add_argument("--no-node", action="store_true", help="skip the terrain_layer process over DDS")
     parser.add_argument("--node-seconds", type=float, default=15.0)
     parser.add_argument("--feed", type=int, metavar="CAMERAS", help=argparse.SUPPRESS)  # bench_node_rate's cameras
+    parser.add_argument("--feed-transport", default="raw", help=argparse.SUPPRESS)
+    parser.add_argument("--transports", action="store_true",
+                        help="only the layers' rate over DDS with raw against compressed input (B0 int8, two cameras)")
     args = parser.parse_args(argv)
     if args.feed:
-        feed_cameras(args.feed)
+        feed_cameras(args.feed, args.feed_transport)
         return 0
+    if args.transports:
+        return bench_transports(args.device, args.node_seconds)
     bench_frames(max(20, args.repeats))
     if args.no_segformer:
         return 0

@@ -75,12 +75,13 @@ def soak(args) -> int:
     recording = out / "recording"
     shutil.rmtree(recording, ignore_errors=True)
     recording.mkdir()
-    cameras = load_stack().terrain.camera.rig.cameras
+    cameras = recorded_cameras()
     held = {}
 
     def recorder(node):
         held["recorder"] = MissionRecorder(node, site, world.wall_boxes(), recording / "soak", cameras,
-                                           bag_limit_mb=args.record_limit_mb, rotate=True, pictures=False)
+                                           bag_limit_mb=args.record_limit_mb, rotate=True, pictures=False,
+                                           camera_recording=args.record_cameras)
         held["plan"].recorder = held["recorder"]
         return held["recorder"]
 
@@ -138,9 +139,18 @@ def write_summary(out: Path, rows: list, outages: list, args) -> str:
     return table
 
 
+def recorded_cameras() -> tuple:
+    """The cameras the bag holds: every camera field_sim renders (the side ones too, which the safety
+    monitor and dynamic_layer read), so the bag replays into every camera consumer."""
+    from lrm_nav.io.config import load_settings, node_files
+    from lrm_nav.sim.field import FieldSimSettings
+
+    return load_settings(FieldSimSettings, "field_sim", node_files("field_sim")).rig.cameras
+
+
 def main(argv=None) -> int:
     from lrm_nav.orchestration.bringup import run
-    from lrm_nav.demo.recorder import MissionRecorder
+    from lrm_nav.demo.recorder import CAMERA_EVERY, CAMERA_RECORDINGS, MissionRecorder
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out", help="output folder (default: out); results go in <out>/demo")
@@ -158,6 +168,10 @@ def main(argv=None) -> int:
     parser.add_argument("--record-limit-mb", type=float, default=RECORD_LIMIT_MB,
                         help=f"the recording's size limit (default {RECORD_LIMIT_MB:.0f} MB): the demo stops "
                              "recording there, a soak run keeps its newest half-limit splits")
+    parser.add_argument("--record-cameras", choices=CAMERA_RECORDINGS, default="compressed",
+                        help="compressed (default): every camera frame as image_transport's compressed and "
+                             "compressedDepth, a field bag bag_replay plays into the layers; reduced: raw frames, "
+                             f"one in {CAMERA_EVERY}")
     args = parser.parse_args(argv)
     if args.soak is not None:
         return soak(args)
@@ -170,11 +184,11 @@ def main(argv=None) -> int:
     print(f"demo: field hospital seed {args.seed}, rho {args.rho}, {args.method}; missions {args.missions}", flush=True)
     recorders = []
 
-    cameras = load_stack().terrain.camera.rig.cameras
+    cameras = recorded_cameras()
 
     def recorder(node):
         recorders.append(MissionRecorder(node, site, world.wall_boxes(), recording / "demo", cameras,
-                                         bag_limit_mb=args.record_limit_mb))
+                                         bag_limit_mb=args.record_limit_mb, camera_recording=args.record_cameras))
         return recorders[-1]
 
     start = time.monotonic()

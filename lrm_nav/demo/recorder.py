@@ -1,5 +1,7 @@
 """What the demo records of its missions over DDS: a rosbag2 (``demo.mcap``) of the layers, the fused map,
-the route, the MPPI plan, the pose, the commands, the mission status and the cameras at a reduced rate;
+the route, the MPPI plan, the pose, the commands, the mission status and the cameras (every frame as
+image_transport's compressed colour and compressedDepth depth, as a field bag holds them, or raw at a
+reduced rate);
 per mission the layers as mosaics on the site's grid with the driven path (a PNG), and the measures of
 the summary table (path length, time, least clearance, peak fused risk on the path, collisions, ride
 comfort, the safety monitor's stops)."""
@@ -16,7 +18,10 @@ from lrm_nav.core.mission import stall_count
 from lrm_nav.sim.chair import Contact
 
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
-CAMERA_EVERY = 5  # one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
+CAMERA_EVERY = 5  # raw: one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
+# How the bag holds the cameras: every frame compressed (a field bag, replayable into the layers), or raw
+# frames at 1 / CAMERA_EVERY of the rate (a tenth of the disk of raw at full rate, not replayable as live).
+CAMERA_RECORDINGS = ("compressed", "reduced")
 UNKNOWN_COLOUR = "#c9d3e6"  # a pale blue
 # The safety monitor's states that stop the chair (INTERFACES.md, "Safety").
 STOPPING = ("stop", "estop", "stale", "lost", "tilt")
@@ -36,12 +41,13 @@ def comfort_of(samples) -> dict:
     return ride_comfort(np.interp(grid, t, v), COMFORT_DT)
 
 
-def bag_topics(cameras) -> dict:
-    """{topic: Recorded} of what demo.mcap holds, each subscribed with the QoS its publisher offers."""
+def bag_topics(cameras, camera_recording: str = "compressed") -> dict:
+    """{topic: Recorded} of what demo.mcap holds, each subscribed with the QoS its publisher offers;
+    ``camera_recording`` one of CAMERA_RECORDINGS."""
     from geometry_msgs.msg import PoseStamped, Twist
     from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMsg
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
-    from sensor_msgs.msg import CameraInfo, Image
+    from sensor_msgs.msg import CameraInfo, CompressedImage, Image
     from std_msgs.msg import String
 
     from lrm_nav.io.bags import Recorded
@@ -54,8 +60,16 @@ def bag_topics(cameras) -> dict:
                    "/cmd_vel_nav": Recorded(Twist, LIVE_QOS), "/lrm/safety/state": Recorded(String, LIVE_QOS),
                    "/lrm/mission/status": Recorded(String, LIVE_QOS),
                    "/goal_pose": Recorded(PoseStamped, QoSProfile(depth=10))})
+    if camera_recording not in CAMERA_RECORDINGS:
+        raise ValueError(f"camera_recording must be one of {', '.join(CAMERA_RECORDINGS)}, got {camera_recording!r}")
     for ns in cameras:
         base = "/" + ns.strip("/")
+        if camera_recording == "compressed":
+            topics.update({
+                f"{base}/color/image_raw/compressed": Recorded(CompressedImage, qos_profile_sensor_data),
+                f"{base}/depth/image_raw/compressedDepth": Recorded(CompressedImage, qos_profile_sensor_data),
+                f"{base}/color/camera_info": Recorded(CameraInfo, qos_profile_sensor_data)})
+            continue
         topics.update({f"{base}/color/image_raw": Recorded(Image, qos_profile_sensor_data, CAMERA_EVERY),
                        f"{base}/depth/image_raw": Recorded(Image, qos_profile_sensor_data, CAMERA_EVERY),
                        f"{base}/color/camera_info": Recorded(CameraInfo, qos_profile_sensor_data, CAMERA_EVERY)})
@@ -66,10 +80,11 @@ class MissionRecorder:
     """Subscribes to the layers, the pose and the sim's ground truth, and records the bag; ``begin``/``end``
     bracket a mission. ``walls``: the tents' wall boxes (xmin, xmax, ymin, ymax), drawn on the pictures.
     ``bag_limit_mb`` and ``rotate``: the bag's size limit (io.bags.TopicRecorder); ``pictures`` false keeps
-    no per-mission mosaics (a soak run's missions would each hold five site-sized grids)."""
+    no per-mission mosaics (a soak run's missions would each hold five site-sized grids); ``camera_recording``
+    how the cameras go into the bag (CAMERA_RECORDINGS)."""
 
     def __init__(self, node, site: GridGeometry, walls, bag_path=None, cameras=(), bag_limit_mb=None,
-                 rotate: bool = False, pictures: bool = True):
+                 rotate: bool = False, pictures: bool = True, camera_recording: str = "compressed"):
         from nav_msgs.msg import OccupancyGrid, Odometry
         from std_msgs.msg import Float32, Int32, Int32MultiArray, String
 
@@ -90,7 +105,7 @@ class MissionRecorder:
         self.rows: list = []
         self.images: list = []
         self.pictures = pictures
-        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras), max_mb=bag_limit_mb, rotate=rotate) \
+        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras, camera_recording), max_mb=bag_limit_mb, rotate=rotate) \
             if bag_path else None
         for name in LAYERS:
             qos = LATCHED_QOS if name in ("slope", "static") else LIVE_QOS

@@ -3,7 +3,9 @@
 Runs the world of trial ``seed`` at density ``rho`` (people walking), hosts the fake base's pymunk chair
 (``/cmd_vel`` in through the Q500M envelope and watchdog, from allowed publishers only, braking on
 ``/lrm/estop``; ``/odom`` and ``/imu`` out) and renders the seat-rail RGB-D
-cameras as the Orbbec driver publishes them (colour, 16UC1 depth, ADE20K segmentation, camera_info).
+cameras as the Orbbec driver publishes them (colour, 16UC1 depth, ADE20K segmentation, camera_info), with
+image_transport's ``compressed`` colour and ``compressedDepth`` depth beside the raw topics, encoded only
+while someone subscribes (as image_transport does).
 Ground truth goes on its own ``/lrm/sim/*`` topics; the layer nodes never see it.
 """
 
@@ -15,12 +17,12 @@ import sys
 from geometry_msgs.msg import Pose, PoseArray
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, Image, Imu
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, Imu
 from std_msgs.msg import Float32, Int32, Int32MultiArray, MultiArrayDimension
 
 from lrm_nav.core.q500m import CommandGate
 from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
-from lrm_nav.io.image_msg import camera_info_msg, image_msg
+from lrm_nav.io.image_msg import camera_info_msg, compressed_depth_msg, compressed_msg, image_msg
 from lrm_nav.io.pose_msg import imu_msg, odometry_msg
 from lrm_nav.io.lifecycle import ManagedNode
 from lrm_nav.io.ros import LIVE_QOS, NodeStartupError, run_node, verdict_level
@@ -59,6 +61,7 @@ class FieldSimNode(ManagedNode):
         self.contacts_by_pub = self.publisher(Int32MultiArray, "/lrm/sim/contacts_by", LIVE_QOS)
         self.clearance_pub = self.publisher(Float32, "/lrm/sim/clearance", LIVE_QOS)
         self.camera_pubs = {}
+        self.compressed_pubs = {}
         for ns in self.sim.cameras:
             base = ns.rstrip("/")
             qos = IMAGE_RELIABLE_QOS  # as the RealSense and Orbbec drivers publish: reliable, the newest two
@@ -66,6 +69,9 @@ class FieldSimNode(ManagedNode):
                                     self.publisher(Image, f"{base}/depth/image_raw", qos),
                                     self.publisher(Image, f"{base}/segmentation/image_raw", qos),
                                     self.publisher(CameraInfo, f"{base}/color/camera_info", qos))
+            self.compressed_pubs[ns] = (self.publisher(CompressedImage, f"{base}/color/image_raw/compressed", qos),
+                                        self.publisher(CompressedImage, f"{base}/depth/image_raw/compressedDepth",
+                                                       qos))
         self._odom = None
         self.timer(self.dt, self._on_physics)
         self.timer(1.0 / settings.cameras.camera_rate, self._on_cameras)
@@ -115,6 +121,11 @@ class FieldSimNode(ManagedNode):
             color_pub.publish(image_msg(shot.rgb, "rgb8", frame, stamp))
             label_pub.publish(image_msg(shot.labels, "mono8", frame, stamp))
             depth_pub.publish(image_msg(shot.depth_mm, "16UC1", frame, stamp))
+            color_compressed, depth_compressed = self.compressed_pubs[shot.camera]
+            if color_compressed.get_subscription_count():
+                color_compressed.publish(compressed_msg(shot.rgb, frame, stamp))
+            if depth_compressed.get_subscription_count():
+                depth_compressed.publish(compressed_depth_msg(shot.depth_mm, frame, stamp))
         people = PoseArray()
         people.header.frame_id = self.world_frame
         people.header.stamp = stamp

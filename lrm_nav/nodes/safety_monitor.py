@@ -22,12 +22,13 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from lrm_nav.core.bounds import InputRefused
+from lrm_nav.core.pose_history import PoseHistory
 from lrm_nav.core.safety import SafetyMonitor, SafetyState, SafetyVerdict
 from lrm_nav.core.stack import SafetyMonitorSettings
 from lrm_nav.io.camera_inputs import CameraInputs
 from lrm_nav.io.inputs import InputGuard
 from lrm_nav.io.lifecycle import ManagedNode
-from lrm_nav.io.pose_msg import command_msg, pose_variance, tilt_from_imu
+from lrm_nav.io.pose_msg import command_msg, pose_variance, stamp_seconds, tilt_from_imu
 from lrm_nav.io.ros import ERROR, LIVE_QOS, OK, WARN, run_node
 from lrm_nav.io.who_drives import CommandSources
 
@@ -35,6 +36,9 @@ LEVEL = {SafetyState.CLEAR: OK, SafetyState.SLOWDOWN: OK, SafetyState.APPROACH: 
          SafetyState.STOP: WARN, SafetyState.LOST: ERROR, SafetyState.STALE: ERROR, SafetyState.ESTOP: ERROR}
 # A command older than this is not checked again on the timer (the base's own watchdog takes over).
 COMMAND_FRESH = 0.5  # s
+# A depth frame is placed where the chair was at its stamp (a frame 50 ms old at 0.8 m/s would put an
+# obstacle 4 cm too far); one whose stamp no pose within this covers is placed at the newest pose.
+POSE_TOLERANCE = 0.1  # s
 
 
 class SafetyMonitorNode(ManagedNode):
@@ -51,6 +55,7 @@ class SafetyMonitorNode(ManagedNode):
         self.command = None  # (v, w, received at) of the newest /cmd_vel_nav
         self.sent = None  # the newest verdict sent on /cmd_vel
         self.pose = None
+        self.poses = PoseHistory(2.0)  # (stamp, planar pose) of /odom, to place each frame at its stamp
         self.cmd_pub = self.publisher(TwistStamped if self.stamped else Twist, "/cmd_vel", LIVE_QOS)
         self.state_pub = self.publisher(String, "/lrm/safety/state", LIVE_QOS)
         self.zones_pub = self.publisher(MarkerArray, "/lrm/safety/zones", LIVE_QOS)
@@ -91,8 +96,10 @@ class SafetyMonitorNode(ManagedNode):
     def _on_depth(self) -> None:
         now = self._now()
         for frame in self.inputs.take():
+            pose = self.poses.at(frame.stamp, POSE_TOLERANCE) if frame.stamp else None
             try:
-                self.monitor.add_depth(frame.camera, frame.depth_m, frame.intrinsics, now, self.pose)
+                self.monitor.add_depth(frame.camera, frame.depth_m, frame.intrinsics, now,
+                                       self.pose if pose is None else pose)
             except ValueError as err:  # a depth image that does not match its camera_info
                 self.guard.refuse(f"{frame.camera} depth", InputRefused("depth unusable", str(err)))
         self._recheck()  # an obstacle in this frame stops the chair now, not at the next command
@@ -102,6 +109,7 @@ class SafetyMonitorNode(ManagedNode):
         if odometry is None:
             return  # a refused pose is not fresh: the lost rule stops the chair if no good one follows
         self.pose = odometry[0]
+        self.poses.add(stamp_seconds(msg.header.stamp), self.pose)
         self.monitor.set_odometry(self._now(), self.pose, pose_variance(msg), odometry[1])
         self.guard.accept("odom", "pose received")
 

@@ -116,8 +116,10 @@ fails when this file is out of date.
   reactivates the controller once every node is active again.
 - Parameters come from YAML files in `config/` in the standard `node_name: ros__parameters:` form: each
   node's own file (`<node>.yaml`; `q500m.yaml` for `q500m_base`), then the shared hardware files
-  `camera_rig.yaml` (the cameras) and `q500m_envelope.yaml` (the chair's envelope), both `/**` sections
-  given after the node's own file so that a `-p name:=value` still wins.
+  `camera_rig.yaml` (the mounts in `/**`; each camera node's `cameras` in its own section: the forward
+  pair for `terrain_layer`, the forward pair and the side depth cameras for `dynamic_layer`,
+  `safety_monitor` and `field_sim`) and `q500m_envelope.yaml` (the chair's envelope, `/**`), given after
+  the node's own file so that a `-p name:=value` still wins.
 """
 
 

@@ -25,17 +25,18 @@ class CameraPublisher:
         self.info = node.create_publisher(CameraInfo, f"{ns}/color/camera_info", qos)
         self.odom = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
 
-    def publish_odom(self, x=0.0, y=0.0, frame="map"):
+    def publish_odom(self, x=0.0, y=0.0, frame="map", stamp=None):
         msg = Odometry()
         msg.header.frame_id = frame
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.header.stamp = stamp or self.node.get_clock().now().to_msg()
         msg.child_frame_id = "base_link"
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.w = 1.0
         self.odom.publish(msg)
 
-    def publish_frame(self, depth_m, labels=None, rgb=None, depth_encoding="16UC1", label_encoding="mono8"):
-        stamp = self.node.get_clock().now().to_msg()
+    def publish_frame(self, depth_m, labels=None, rgb=None, depth_encoding="16UC1", label_encoding="mono8",
+                      stamp=None):
+        stamp = stamp or self.node.get_clock().now().to_msg()
         self.info.publish(camera_info_msg(self.intrinsics, "camera_color_optical_frame", stamp))
         if depth_encoding == "16UC1":
             depth = image_msg(np.nan_to_num(np.asarray(depth_m) * 1000.0).round(), "16UC1", stamp=stamp)

@@ -15,6 +15,7 @@ from lrm_nav.orchestration.process import wait_for
 
 JACKAL = Path(__file__).resolve().parents[1] / "data" / "jackal_odom_imu_rosbag2"
 FIELD_BAG = Path(__file__).resolve().parents[1] / "data" / "field_intake_bag"
+BAG_CAMERAS = ["cam_left", "cam_right"]  # the field bag was recorded with the forward pair only
 
 
 def test_replays_a_real_rosbag2_with_its_timing_sped_up(ros, launch):
@@ -79,7 +80,8 @@ def test_recorded_field_bag_through_layers_fusion_and_controller(ros, launch):
         # The bag's cameras were recorded best effort: the layers subscribe as image_qos sensor_data says.
         (launch("terrain_layer", params_file=node_files("terrain_layer"),
                 params={"label_source": "topic", "image_qos": "sensor_data"}), "terrain from"),
-        (launch("dynamic_layer", params_file=node_files("dynamic_layer"), params={"image_qos": "sensor_data"}),
+        (launch("dynamic_layer", params_file=node_files("dynamic_layer"),
+                params={"image_qos": "sensor_data", "cameras": BAG_CAMERAS}),
          "moving hazards"),
         (launch("risk_fusion", params_file=node_files("risk_fusion"),
                 params={"required_layers": ["terrain", "dynamic"]}), "fusing"),
@@ -151,7 +153,7 @@ def test_a_field_bag_of_compressed_realsense_topics_feeds_the_camera_layers(ros,
     dynamic = ros.collect(OccupancyGrid, "/lrm/risk/dynamic", LIVE_QOS)
     states = ros.collect(String, "/lrm/safety/state", LIVE_QOS)
     camera = {"image_qos": "sensor_data", "depth_topic": "aligned_depth_to_color/image_raw",
-              "image_transport": "compressed"}
+              "image_transport": "compressed", "cameras": BAG_CAMERAS}
     nodes = [launch("terrain_layer", params_file=node_files("terrain_layer"),
                     params={"label_source": "topic", **camera}),
              launch("dynamic_layer", params_file=node_files("dynamic_layer"), params=camera),

@@ -1,17 +1,22 @@
 """The demo's graph (field_sim, the four layers, risk_fusion, safety_monitor, mppi_controller) over DDS, a
 short mission."""
 
+import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from lrm_nav.orchestration.bringup import run
-from lrm_nav.demo.cli import bringup_spec
+from lrm_nav.demo.cli import bringup_spec, recorded_cameras
 from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import load_layout, write_world
 
 
-def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain, monkeypatch):
+MODEL = Path(__file__).resolve().parents[1] / "data" / "models" / "ade20k_deeplabv3_mnv2" / "deeplabv3_mnv2_ade20k_150.onnx"
+
+
+def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain, monkeypatch, launch):
     monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain))
     world = generate_world(1, 1.0, load_layout())
     files = write_world(world, tmp_path / "world")
@@ -31,7 +36,7 @@ def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain,
     recorders = []
 
     def recorder(node):
-        recorders.append(MissionRecorder(node, site, world.wall_boxes(), tmp_path / "bag", ["cam_left", "cam_right"]))
+        recorders.append(MissionRecorder(node, site, world.wall_boxes(), tmp_path / "bag", recorded_cameras()))
         return recorders[-1]
 
     code, results = run(path, log_dir=tmp_path / "logs", quiet=True, recorder_factory=recorder)
@@ -42,23 +47,62 @@ def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain,
     end = results[0].path[-1]
     assert abs(end[1] - -22.0) < 0.5 and abs(end[2] - -4.0) < 0.5
     # What the demo records: a bag a reader opens with every topic it names, and a picture per mission.
-    from lrm_nav.io.bags import open_bag
+    from lrm_nav.io.bags import open_bag, read_messages
 
     reader = open_bag(tmp_path / "bag")
     counts = {c.topic: c.msgcount for c in reader.connections}
+    depth_topic = "/cam_side_left/depth/image_raw/compressedDepth"
+    stamps = [stamp for _, stamp, _ in read_messages(reader, [depth_topic])]
     reader.close()
+    cameras = [f"/{ns}/color/image_raw/compressed" for ns in recorded_cameras()]
     for topic in ("/lrm/risk/slope", "/lrm/risk/static", "/lrm/risk/terrain", "/lrm/risk/dynamic", "/lrm/risk/fused",
                   "/lrm/route", "/lrm/mppi/plan", "/odom", "/cmd_vel", "/cmd_vel_nav", "/lrm/safety/state",
-                  "/lrm/mission/status",
-                  "/cam_left/depth/image_raw", "/cam_right/color/image_raw"):
+                  "/lrm/mission/status", "/cam_left/depth/image_raw/compressedDepth", *cameras):
         assert counts.get(topic, 0) > 0, (topic, counts)
     assert counts["/lrm/risk/slope"] == 1  # latched, once
-    assert counts["/cam_left/depth/image_raw"] < counts["/lrm/risk/fused"] / 5  # cameras at a reduced rate
+    assert "/cam_left/depth/image_raw" not in counts  # the cameras go in compressed, not raw too
+    # Every frame: field_sim renders at 5 Hz.
+    rate = (len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9)
+    assert 4.0 < rate < 6.0, rate
+    replay_into_the_camera_consumers(tmp_path / "bag", launch, ros_domain)
     row = recorders[0].rows[0]
     # Ride comfort as the summary gives it: the gate keeps the ride within max_accel and max_decel.
     assert 0.0 < row["accel_p95"] <= 1.0 + 0.05 and row["jerk_peak"] > 0.0 and row["safety_stops"] >= 0
     images = recorders[0].write(tmp_path / "pictures")
     assert len(images) == 1 and Path(images[0]).stat().st_size > 20_000
+
+
+def replay_into_the_camera_consumers(bag, launch, domain: int):
+    """The demo's bag played into terrain_layer (the real ADE20K model on the decoded colour), dynamic_layer
+    and the safety monitor, each reading image_transport's compressed topics as from a field bag."""
+    from nav_msgs.msg import OccupancyGrid
+    from std_msgs.msg import String
+
+    from lrm_nav.io.config import node_files
+    from lrm_nav.io.ros import LIVE_QOS
+    from lrm_nav.io.spin import BackgroundNode
+    from lrm_nav.orchestration.process import wait_for
+
+    compressed = {"image_transport": "compressed", "image_qos": "sensor_data"}
+    with BackgroundNode("demo_bag_watcher", domain_id=domain) as watcher:
+        terrain = watcher.collect(OccupancyGrid, "/lrm/risk/terrain", LIVE_QOS)
+        dynamic = watcher.collect(OccupancyGrid, "/lrm/risk/dynamic", LIVE_QOS)
+        states = watcher.collect(String, "/lrm/safety/state", LIVE_QOS)
+        nodes = [launch("terrain_layer", params_file=node_files("terrain_layer"),
+                        params={"model_path": str(MODEL), **compressed}),
+                 launch("dynamic_layer", params_file=node_files("dynamic_layer"), params=compressed),
+                 launch("safety_monitor", params_file=node_files("safety_monitor"), params=compressed)]
+        for proc, started in zip(nodes, ("terrain from", "moving hazards", "guarding")):
+            assert wait_for(lambda: started in proc.log(), 90.0), proc.log()
+        time.sleep(2.0)
+        replay = launch("bag_replay", params={"bag": str(bag), "loop": True})
+        assert wait_for(lambda: len(terrain) > 3 and len(dynamic) > 5, 60.0), replay.log() + nodes[0].log()
+        # The model's labels became costs on the ground before the chair (the demo starts on clear ground).
+        assert max(int((np.array(m.data) >= 0).sum()) for m in terrain) > 20
+        # The monitor got every camera's depth, the side ones too: it left "no depth" behind.
+        assert wait_for(lambda: states and "no depth" not in states[-1].data and "stale" not in states[-1].data,
+                        20.0), (states[-1].data if states else None, nodes[2].log())
+    assert all("Traceback" not in p.log() and "refused" not in p.log() for p in nodes), [p.log() for p in nodes]
 
 
 def test_a_person_crossing_the_chairs_path_is_let_by_and_the_mission_reached(tmp_path, ros_domain, monkeypatch):

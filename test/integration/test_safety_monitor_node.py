@@ -120,6 +120,37 @@ def test_a_wall_in_raw_depth_stops_the_chair_short_of_it_and_a_silent_camera_sto
     assert monitor.alive() and "Traceback" not in monitor.log()
 
 
+def test_a_depth_frame_is_placed_where_the_chair_was_when_it_was_taken(ros, launch):
+    """The chair has moved 0.5 m on since a frame was taken: the wall in it is 0.5 m nearer than it would
+    be at the newest pose, inside the stop zone (placed at arrival it would lie beyond it)."""
+    camera = CameraPublisher(ros.node, intrinsics=FORWARD)
+    states = ros.collect(String, "/lrm/safety/state", LIVE_QOS)
+    cmd = Twist()
+    cmd.linear.x = 0.2
+    cmd_pub = ros.node.create_publisher(Twist, "/cmd_vel_nav", LIVE_QOS)
+    out = ros.collect(Twist, "/cmd_vel", LIVE_QOS)
+    monitor = launch("safety_monitor", params={**MONITOR, "imu_topic": ""})
+    assert wait_for(lambda: "guarding" in monitor.log(), 30.0), monitor.log()
+    taken = ros.node.get_clock().now().to_msg()
+    for _ in range(10):  # the chair at x = 0 up to the frame's stamp
+        camera.publish_odom(0.0, stamp=taken)
+        time.sleep(0.02)
+    # The wall 0.85 m ahead of the camera when the frame was taken: world x = 0.3 + 0.85 = 1.15, 0.10 m
+    # from the outline's front (0.55) once the chair is at x = 0.5; from x = 0 it would be 0.60 m away.
+    wall = np.full((FORWARD.height, FORWARD.width), 0.85)
+    deadline = time.monotonic() + 3.0
+    while time.monotonic() < deadline:
+        camera.publish_odom(0.5)  # the chair now, 0.5 m on
+        camera.publish_frame(wall, stamp=taken)
+        cmd_pub.publish(cmd)
+        time.sleep(0.05)
+    last = json.loads(states[-1].data) if states else {}
+    assert last.get("state") == "stop", (last, monitor.log())
+    assert 0.05 < last["nearest_m"] < 0.15, last
+    assert out and out[-1].linear.x == 0.0
+    assert monitor.alive() and "Traceback" not in monitor.log()
+
+
 def stranger(ros, topic, name="teleop_rogue"):
     """A node of another name in the test's domain publishing 0.3 m/s on ``topic`` (returns it and its timer)."""
     node = rclpy.create_node(name, context=ros.context)

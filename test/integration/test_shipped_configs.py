@@ -19,11 +19,11 @@ CASES = {
     "risk_fusion": ({}, "fusing slope"),
     "slope_layer": ({"dem_file": "<geographic DEM>"}, "published"),
     "terrain_layer": ({"label_source": "topic"}, "terrain from segmentation topics, cameras ['cam_left', 'cam_right']"),
-    "dynamic_layer": ({}, "moving hazards from cameras ['cam_left', 'cam_right']"),
+    "dynamic_layer": ({}, "moving hazards from cameras ['cam_left', 'cam_right', 'cam_side_left', 'cam_side_right']"),
     "mppi_controller": ({}, "MPPI 1000 x 40"),
     "q500m_base": ({}, "Q500M base (fake)"),
-    "safety_monitor": ({}, "guarding /cmd_vel_nav -> /cmd_vel with cameras ['cam_left', 'cam_right']"),
-    "field_sim": ({}, "cameras ['cam_left', 'cam_right'] 64x48"),
+    "safety_monitor": ({}, "guarding /cmd_vel_nav -> /cmd_vel with cameras ['cam_left', 'cam_right', 'cam_side_left', 'cam_side_right']"),
+    "field_sim": ({}, "cameras ['cam_left', 'cam_right', 'cam_side_left', 'cam_side_right'] 64x48"),
 }
 
 

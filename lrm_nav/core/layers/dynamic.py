@@ -46,14 +46,18 @@ class DynamicSettings(ClearanceBand):
 
 
 def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
-    """``mask`` grown by a disc of ``radius_cells`` (one shifted OR per offset in the disc)."""
+    """``mask`` grown to every cell whose square comes nearer than ``radius_cells`` cells to a marked cell's
+    square (one shifted OR per offset): the diagonal neighbours too, whose corners touch it. A disc of
+    centres would leave them out, and a return at a wall's corner, a hand's breadth from it, would then be
+    a moving hazard that narrows the door it stands in."""
     if radius_cells <= 0:
         return mask.copy()
     out = mask.copy()
     rows, cols = mask.shape
     for dr in range(-radius_cells, radius_cells + 1):
         for dc in range(-radius_cells, radius_cells + 1):
-            if (dr or dc) and dr * dr + dc * dc <= radius_cells * radius_cells:
+            gap_rows, gap_cols = max(abs(dr) - 1, 0), max(abs(dc) - 1, 0)  # whole cells between the squares
+            if (dr or dc) and gap_rows * gap_rows + gap_cols * gap_cols < radius_cells * radius_cells:
                 src = mask[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
                 out[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
     return out

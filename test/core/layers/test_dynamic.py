@@ -78,12 +78,30 @@ def test_seeing_through_clears_and_decay_forgets():
     assert (risk[17, 20:26] == 0.0).all()  # the ground track in front is seen empty
 
 
-def test_dilate():
-    mask = np.zeros((5, 5), bool)
-    mask[2, 2] = True
-    assert dilate(mask, 1).sum() == 5
-    assert dilate(mask, 2).sum() == 13
+def test_dilate_reaches_every_cell_nearer_than_the_radius_diagonals_too():
+    mask = np.zeros((7, 7), bool)
+    mask[3, 3] = True
+    assert dilate(mask, 1).sum() == 9  # the 3 x 3 block: the diagonal cells' corners touch the marked one
+    grown = dilate(mask, 2)
+    assert grown.sum() == 25 and grown[1:6, 1:6].all()  # a whole cell between: 1 cell < 2
+    assert not grown[0, 3] and not grown[3, 6]  # two whole cells between: not nearer than 2
     assert (dilate(mask, 0) == mask).all()
+
+
+def test_a_return_at_a_walls_corner_is_the_wall():
+    # The static map marks a wall's end cell; a return in the cell diagonal to it (a jamb's corner seen
+    # from inside the tent, a few cm from the wall) is that wall, not a moving hazard.
+    m = DynamicMapper(WINDOW, DynamicSettings(static_margin=0.30))
+    geometry = GridGeometry(0.3, 40, 40)
+    static = np.zeros(geometry.shape, np.float32)
+    static[20, 20] = 100.0  # the cell x, y in [6.0, 6.3]
+    m.set_static(static, geometry)
+    window = m.hits.recentre(6.0, 6.0)
+    near = m._near_static(window)
+    col, row = window.world_to_cell(np.array([5.98]), np.array([5.98]))  # 2 cm from the wall cell's corner
+    assert near[row[0], col[0]]
+    col, row = window.world_to_cell(np.array([6.7]), np.array([6.7]))  # a whole cell between: not the wall
+    assert not near[row[0], col[0]]
 
 
 def test_rising_ground_ahead_is_not_a_moving_hazard():
