@@ -341,9 +341,31 @@ def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport:
     return rate
 
 
+def bench_decode(repeats: int) -> None:
+    """Decoding a 640 x 480 frame as the camera nodes do: JPEG colour and compressedDepth (16UC1, PNG)
+    beside raw, and each message's size."""
+    from lrm_nav.io.image_msg import (color_from_compressed, color_from_msg, compressed_depth_msg, compressed_msg,
+                                      depth_from_compressed, depth_from_msg, image_msg)
+
+    _, _, depth, _ = scene_frame()
+    rgb = camera_image()
+    depth_mm = np.nan_to_num(depth * 1000.0).round().astype(np.uint16)
+    pairs = {"colour": (image_msg(rgb, "rgb8"), compressed_msg(rgb), color_from_msg, color_from_compressed),
+             "depth": (image_msg(depth_mm, "16UC1"), compressed_depth_msg(depth_mm), depth_from_msg,
+                       depth_from_compressed)}
+    print("decoding a 640x480 frame (one core):")
+    for name, (raw, packed, from_raw, from_packed) in pairs.items():
+        t_raw = median_ms(lambda: from_raw(raw), repeats)
+        t_packed = median_ms(lambda: from_packed(packed), repeats)
+        print(f"{line(f'{name}: {packed.format}', t_packed, 5.0)}\n    raw {t_raw:.2f} ms (x{t_packed / t_raw:.1f}); "
+              f"{len(packed.data) / 1e3:.1f} kB against {len(raw.data) / 1e3:.1f} kB raw "
+              f"(x{len(raw.data) / len(packed.data):.1f} smaller)")
+
+
 def bench_transports(device: str, seconds: float) -> int:
     """terrain_layer (SegFormer-B0 int8, two cameras) and dynamic_layer (two cameras) over DDS, fed raw and
     then compressed frames: each layer's rate with compressed input beside raw."""
+    bench_decode(30)
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
         bench_terrain_update("B0", (256, 320), 3, device, folder, int8=True)

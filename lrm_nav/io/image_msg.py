@@ -128,6 +128,27 @@ def camera_info_msg(intrinsics: Intrinsics, frame_id: str = "", stamp=None) -> C
 CONFIG_HEADER_BYTES = 12
 
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+# JPEG start-of-frame markers (baseline, progressive, ...): C0-CF less DHT (C4), JPG (C8) and DAC (CC).
+JPEG_FRAME_MARKERS = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
+
+
+def declared_size(payload: bytes):
+    """(width, height) a PNG's IHDR or a JPEG's start-of-frame declares, read without decoding; None when
+    the header is not found (the decoder then refuses the data)."""
+    if payload[:8] == PNG_SIGNATURE and len(payload) >= 24 and payload[12:16] == b"IHDR":
+        return int.from_bytes(payload[16:20], "big"), int.from_bytes(payload[20:24], "big")
+    if payload[:2] != b"\xff\xd8":
+        return None
+    i = 2
+    while i + 9 <= len(payload) and payload[i] == 0xFF:  # marker segments: FF, marker, 2-byte length
+        marker = payload[i + 1]
+        if marker in JPEG_FRAME_MARKERS:
+            return int.from_bytes(payload[i + 7:i + 9], "big"), int.from_bytes(payload[i + 5:i + 7], "big")
+        i += 2 + int.from_bytes(payload[i + 2:i + 4], "big")
+    return None
+
+
 def _decode_check(payload: bytes, image_format: str, bounds: InputBounds, what: str, flags):
     import cv2
 
@@ -136,6 +157,14 @@ def _decode_check(payload: bytes, image_format: str, bounds: InputBounds, what: 
         raise ImageMessageError(f"{what} image empty", "no data")
     if data.size > bounds.max_image_pixels * 4:
         raise ImageMessageError(f"{what} image too large", f"{data.size} bytes of compressed data")
+    declared = declared_size(payload)
+    if declared is not None:
+        # A few hundred bytes of PNG or JPEG can declare a gigapixel image: check the header's size before
+        # the decoder allocates it (a decompression bomb), not the decoded image after.
+        try:
+            bounds.check_image_size(*declared)
+        except InputRefused as err:
+            raise ImageMessageError(err.cause, f"{err.detail} (declared in the {what} image's header)") from None
     pixels = cv2.imdecode(data, flags)
     if pixels is None:
         raise ImageMessageError(f"{what} image undecodable", f"format '{image_format}', {data.size} bytes")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import CompressedImage
 
-from lrm_nav.io.image_msg import (ImageMessageError, color_from_compressed, compressed_depth_msg, compressed_msg,
-                                  depth_from_compressed)
+from lrm_nav.io.image_msg import (JPEG_FRAME_MARKERS, ImageMessageError, color_from_compressed, compressed_depth_msg,
+                                  compressed_msg, declared_size, depth_from_compressed)
 
 
 def smooth_depth_mm():
@@ -74,3 +74,41 @@ def test_bad_compressed_colour_is_refused_with_its_cause():
     depth = compressed_depth_msg(smooth_depth_mm())
     with pytest.raises(ImageMessageError, match="is depth, not colour"):
         color_from_compressed(depth)
+
+
+def with_declared_size(payload: bytes, width: int, height: int) -> bytes:
+    """A PNG or JPEG whose header declares ``width`` x ``height`` (the PNG's IHDR CRC made right again)."""
+    import zlib
+
+    data = bytearray(payload)
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        data[16:20], data[20:24] = width.to_bytes(4, "big"), height.to_bytes(4, "big")
+        data[29:33] = zlib.crc32(bytes(data[12:29])).to_bytes(4, "big")
+        return bytes(data)
+    i = 2
+    while data[i + 1] not in JPEG_FRAME_MARKERS:
+        i += 2 + int.from_bytes(data[i + 2:i + 4], "big")
+    data[i + 5:i + 7], data[i + 7:i + 9] = height.to_bytes(2, "big"), width.to_bytes(2, "big")
+    return bytes(data)
+
+
+def test_the_headers_declared_size_is_read_without_decoding():
+    rgb = np.zeros((30, 40, 3), np.uint8)
+    assert declared_size(bytes(compressed_msg(rgb).data)) == (40, 30)
+    depth = compressed_depth_msg(smooth_depth_mm())
+    assert declared_size(bytes(depth.data)[12:]) == (smooth_depth_mm().shape[1], smooth_depth_mm().shape[0])
+    assert declared_size(b"not an image") is None
+
+
+def test_a_decompression_bomb_is_refused_before_it_is_decoded():
+    # 50000 x 50000 declared by a few hundred bytes: refused on the header, nothing allocated.
+    depth = compressed_depth_msg(smooth_depth_mm())
+    bomb = bytes(depth.data)[:12] + with_declared_size(bytes(depth.data)[12:], 50_000, 50_000)
+    with pytest.raises(ImageMessageError) as err:
+        depth_from_compressed(CompressedImage(format=depth.format, data=bomb))
+    assert err.value.cause == "image too large" and "header" in err.value.detail
+    colour = compressed_msg(np.zeros((30, 40, 3), np.uint8))
+    bomb = with_declared_size(bytes(colour.data), 60_000, 60_000)
+    with pytest.raises(ImageMessageError) as err:
+        color_from_compressed(CompressedImage(format=colour.format, data=bomb))
+    assert err.value.cause == "image too large"
