@@ -249,7 +249,7 @@ class SafetyMonitor:
         mount = self.cameras[ns].mount
         yaw = math.atan2(mount.rotation[1, 0], mount.rotation[0, 0])
         self.views[ns] = (float(mount.translation[0]), float(mount.translation[1]), yaw,
-                          math.atan2(intrinsics.width / 2.0, intrinsics.fx))
+                          math.atan2(intrinsics.width / 2.0, intrinsics.fx), self._nearest_seen(mount, intrinsics))
         return int(keep.sum())
 
     def _pooled(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -321,15 +321,26 @@ class SafetyMonitor:
         return np.concatenate(parts), np.concatenate(counts)
 
     def _in_view(self, xy: np.ndarray) -> np.ndarray:
-        """Whether each point (base_link) is inside some camera's horizontal field of view, within range."""
+        """Whether each point (base_link) is inside some camera's field of view, within range: inside its
+        horizontal field and far enough out that the bottom of its vertical field reaches the band's foot."""
         depth = self.settings.band.depth
         seen = np.zeros(len(xy), bool)
-        for cx, cy, yaw, half in self.views.values():
+        for cx, cy, yaw, half, nearest in self.views.values():
             dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
             bearing = np.abs(wrap_angle(np.arctan2(dy, dx) - yaw))
             distance = np.hypot(dx, dy)
-            seen |= (bearing <= half) & (distance >= depth.min_range) & (distance <= depth.max_range)
+            seen |= (bearing <= half) & (distance >= max(depth.min_range, nearest)) & (distance <= depth.max_range)
         return seen
+
+    def _nearest_seen(self, mount: Pose3, intrinsics: Intrinsics) -> float:
+        """How far out (m, along the ground from the camera) the lowest row of its image reaches the foot of
+        the clearance band: an obstacle nearer than that, under the view, is not seen, so not forgotten."""
+        pitch_down = math.asin(max(-1.0, min(1.0, -float(mount.rotation[2, 0]))))  # of the optical axis
+        lowest = pitch_down + math.atan2(intrinsics.height / 2.0, intrinsics.fy)  # below the horizontal
+        drop = float(mount.translation[2]) - self.settings.band.z_min
+        if drop <= 0.0 or lowest >= math.pi / 2:
+            return 0.0
+        return math.inf if lowest <= 0.0 else drop / math.tan(lowest)
 
     # The rules --------------------------------------------------------------------------------------------
     def _blocked(self, now: float) -> tuple[SafetyState, str] | None:

@@ -165,6 +165,27 @@ def test_points_out_of_every_cameras_view_are_remembered_for_a_while():
     assert len(ahead) and ahead[:, 0].max() < 2.6  # the wall at 3 m, in view and gone now, is not remembered
 
 
+def test_a_point_under_the_cameras_view_is_remembered_not_forgotten():
+    # The level camera's lowest row dips 36.9 degrees: from 0.6 m up it reaches the band's foot (0.1 m)
+    # 0.67 m out. A wall seen 0.9 m ahead, then the chair 0.4 m on: the wall's foot is 0.5 m from the
+    # camera, under its view, so the new frame (open space) cannot say it is gone.
+    m = monitor()
+    m.add_depth("camera", wall(1.2), INTRINSICS, 0.0, pose=(0.0, 0.0, 0.0))
+    m.set_odometry(0.1, (0.4, 0.0, 0.0), 0.0)
+    m.add_depth("camera", wall(5.0), INTRINSICS, 0.1, pose=(0.4, 0.0, 0.0))
+    xy, _ = m.points()
+    assert ((xy[:, 0] > 0.7) & (xy[:, 0] < 0.9)).sum() > 10  # the old wall, 0.8 m ahead of the axle: kept
+    verdict = m.check(0.3, 0.0, 0.1)
+    assert verdict.state is SafetyState.APPROACH and verdict.v < 0.3  # 0.25 m from the front: slowed for it
+    # Far enough out, the camera does see the foot of the band: there the newer frame wins.
+    m = monitor()
+    m.add_depth("camera", wall(2.0), INTRINSICS, 0.0, pose=(0.0, 0.0, 0.0))
+    m.set_odometry(0.1, (0.2, 0.0, 0.0), 0.0)
+    m.add_depth("camera", wall(5.0), INTRINSICS, 0.1, pose=(0.2, 0.0, 0.0))
+    xy = m.points()[0]
+    assert not ((xy[:, 0] < 2.5) & (np.abs(xy[:, 1]) < 1.0)).any()  # (its ends, now out of the side of view, stay)
+
+
 def _monitor_with_points(points):
     """A monitor whose one camera's newest frame holds ``points`` (base_link), five returns each."""
     m = monitor()
