@@ -306,19 +306,27 @@
           <topics publish="ALLOW">
             <topic>/cam_left/color/camera_info</topic>
             <topic>/cam_left/color/image_raw</topic>
+            <topic>/cam_left/color/image_raw/compressed</topic>
             <topic>/cam_left/depth/image_raw</topic>
+            <topic>/cam_left/depth/image_raw/compressedDepth</topic>
             <topic>/cam_left/segmentation/image_raw</topic>
             <topic>/cam_right/color/camera_info</topic>
             <topic>/cam_right/color/image_raw</topic>
+            <topic>/cam_right/color/image_raw/compressed</topic>
             <topic>/cam_right/depth/image_raw</topic>
+            <topic>/cam_right/depth/image_raw/compressedDepth</topic>
             <topic>/cam_right/segmentation/image_raw</topic>
             <topic>/cam_side_left/color/camera_info</topic>
             <topic>/cam_side_left/color/image_raw</topic>
+            <topic>/cam_side_left/color/image_raw/compressed</topic>
             <topic>/cam_side_left/depth/image_raw</topic>
+            <topic>/cam_side_left/depth/image_raw/compressedDepth</topic>
             <topic>/cam_side_left/segmentation/image_raw</topic>
             <topic>/cam_side_right/color/camera_info</topic>
             <topic>/cam_side_right/color/image_raw</topic>
+            <topic>/cam_side_right/color/image_raw/compressed</topic>
             <topic>/cam_side_right/depth/image_raw</topic>
+            <topic>/cam_side_right/depth/image_raw/compressedDepth</topic>
             <topic>/cam_side_right/segmentation/image_raw</topic>
             <topic>/diagnostics</topic>
             <topic>/field_sim/transition_event</topic>

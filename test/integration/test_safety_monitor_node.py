@@ -131,14 +131,21 @@ def test_a_depth_frame_is_placed_where_the_chair_was_when_it_was_taken(ros, laun
     out = ros.collect(Twist, "/cmd_vel", LIVE_QOS)
     monitor = launch("safety_monitor", params={**MONITOR, "imu_topic": ""})
     assert wait_for(lambda: "guarding" in monitor.log(), 30.0), monitor.log()
+    open_floor = np.full((FORWARD.height, FORWARD.width), 6.0)
+
+    def clear():  # the chair at x = 0 before open floor, until the monitor has seen it
+        camera.publish_odom(0.0)
+        camera.publish_frame(open_floor)
+        cmd_pub.publish(cmd)
+        return bool(states) and json.loads(states[-1].data)["state"] == "clear"
+
+    assert wait_for(clear, 20.0, interval=0.05), monitor.log()
     taken = ros.node.get_clock().now().to_msg()
-    for _ in range(10):  # the chair at x = 0 up to the frame's stamp
-        camera.publish_odom(0.0, stamp=taken)
-        time.sleep(0.02)
+    camera.publish_odom(0.0, stamp=taken)  # the chair at x = 0 when the frame is taken
     # The wall 0.85 m ahead of the camera when the frame was taken: world x = 0.3 + 0.85 = 1.15, 0.10 m
     # from the outline's front (0.55) once the chair is at x = 0.5; from x = 0 it would be 0.60 m away.
     wall = np.full((FORWARD.height, FORWARD.width), 0.85)
-    deadline = time.monotonic() + 3.0
+    deadline = time.monotonic() + 1.5  # within the monitor's 2 s of pose history
     while time.monotonic() < deadline:
         camera.publish_odom(0.5)  # the chair now, 0.5 m on
         camera.publish_frame(wall, stamp=taken)
