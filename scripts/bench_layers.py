@@ -332,7 +332,8 @@ def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport:
           f"{seconds:.0f} s   target >= {target:g} Hz ({'met' if rate >= target else 'MISSED'})")
     # The processes share the 2 cores: the cameras' cost (building and serialising the images) is
     # cores the node's inference does not get.
-    print("    fresh labels per camera: " + ", ".join(f"{ns} {hz:.1f} Hz" for ns, hz in per_camera.items()))
+    if model is not None:  # terrain_layer counts each camera's frames on /diagnostics
+        print("    fresh labels per camera: " + ", ".join(f"{ns} {hz:.1f} Hz" for ns, hz in per_camera.items()))
     if len(per_camera) > 1 and min(per_camera.values()) > 0:
         print(f"    fairness: the slower camera's fresh rate is {min(per_camera.values()) / max(per_camera.values()):.0%} "
               "of the faster's   target >= 80%")
