@@ -348,10 +348,15 @@ def bench_decode(repeats: int) -> None:
     from lrm_nav.io.image_msg import (color_from_compressed, color_from_msg, compressed_depth_msg, compressed_msg,
                                       depth_from_compressed, depth_from_msg, image_msg)
 
+    import cv2
+
     _, _, depth, _ = scene_frame()
     rgb = camera_image()
+    path = Path(__file__).resolve().parents[1] / "test" / "data" / "photos" / "milrem_trolley1.jpg"
+    photo = cv2.resize(cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB), (640, 480))
     depth_mm = np.nan_to_num(depth * 1000.0).round().astype(np.uint16)
     pairs = {"colour": (image_msg(rgb, "rgb8"), compressed_msg(rgb), color_from_msg, color_from_compressed),
+             "a real photo": (image_msg(photo, "rgb8"), compressed_msg(photo), color_from_msg, color_from_compressed),
              "depth": (image_msg(depth_mm, "16UC1"), compressed_depth_msg(depth_mm), depth_from_msg,
                        depth_from_compressed)}
     print("decoding a 640x480 frame (one core):")
