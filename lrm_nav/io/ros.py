@@ -149,6 +149,11 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # Ctrl-C landed while rclpy was taking a message: the take then fails on the context the signal
+        # handler has already shut down ("Unable to convert call argument"). That is the shutdown asked for.
     except _AlreadyReported:
         code = 1
     except (NodeStartupError, ParameterException) as err:
