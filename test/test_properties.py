@@ -13,7 +13,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
 
-from lrm_nav.core.bounds import InputBounds, InputRefused
+from lrm_nav.core.bounds import InputBounds
 from lrm_nav.core.grid import LETHAL, GridGeometry, resample
 
 BOUNDS = InputBounds()

@@ -8,7 +8,7 @@ import math
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry
-from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
+from sensor_msgs.msg import Image, PointField
 
 from lrm_nav.core.camera import Intrinsics
 from lrm_nav.io.cloud_msg import cloud_from_points
