@@ -20,7 +20,7 @@ from lrm_nav.sim.chair import Contact
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
 CAMERA_EVERY = 5  # raw: one camera frame in five goes into the bag (1 Hz of field_sim's 5 Hz)
 # How the bag holds the cameras: every frame compressed (a field bag, replayable into the layers), or raw
-# frames at 1 / CAMERA_EVERY of the rate (a tenth of the disk of raw at full rate, not replayable as live).
+# frames at 1 / CAMERA_EVERY of the rate (a fifth of the disk of raw at full rate, not replayable as live).
 CAMERA_RECORDINGS = ("compressed", "reduced")
 UNKNOWN_COLOUR = "#c9d3e6"  # a pale blue
 # The safety monitor's states that stop the chair (INTERFACES.md, "Safety").
@@ -105,8 +105,8 @@ class MissionRecorder:
         self.rows: list = []
         self.images: list = []
         self.pictures = pictures
-        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras, camera_recording), max_mb=bag_limit_mb, rotate=rotate) \
-            if bag_path else None
+        self.bag = TopicRecorder(node, bag_path, bag_topics(cameras, camera_recording), max_mb=bag_limit_mb,
+                                 rotate=rotate) if bag_path else None
         for name in LAYERS:
             qos = LATCHED_QOS if name in ("slope", "static") else LIVE_QOS
             node.create_subscription(OccupancyGrid, f"/lrm/risk/{name}", lambda m, n=name: self._on_grid(n, m), qos)

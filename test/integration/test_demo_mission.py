@@ -13,7 +13,8 @@ from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import load_layout, write_world
 
 
-MODEL = Path(__file__).resolve().parents[1] / "data" / "models" / "ade20k_deeplabv3_mnv2" / "deeplabv3_mnv2_ade20k_150.onnx"
+MODEL = (Path(__file__).resolve().parents[1] / "data" / "models" / "ade20k_deeplabv3_mnv2"
+         / "deeplabv3_mnv2_ade20k_150.onnx")
 
 
 def test_a_short_mission_is_reached_through_the_real_graph(tmp_path, ros_domain, monkeypatch, launch):

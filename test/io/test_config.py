@@ -58,7 +58,8 @@ def test_the_shared_files_reach_every_node_that_has_their_parameters(tmp_path):
     assert stack.terrain.camera.rig.cameras == ("cam_left", "cam_right")
     assert stack.dynamic.camera.rig.cameras == stack.safety.safety.rig.cameras == \
         ("cam_left", "cam_right", "cam_side_left", "cam_side_right")
-    assert all(stack.terrain.camera.rig.mount(ns) == stack.safety.safety.rig.mount(ns) for ns in ("cam_left", "cam_right"))
+    assert all(stack.terrain.camera.rig.mount(ns) == stack.safety.safety.rig.mount(ns)
+               for ns in ("cam_left", "cam_right"))
 
 
 def test_precedence_is_rcls(tmp_path):
