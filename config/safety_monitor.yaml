@@ -36,6 +36,7 @@ safety_monitor:
     # max_tilt_deg: 8.0  # [deg] above this roll or pitch the chair may not drive forward [M]
     # slow_tilt_deg: 5.0  # [deg] above this roll or pitch the speed is held to slowdown_speed [C]
     # emergency_decel: 2.0  # [m/s^2] the base's braking on a protective stop, as its envelope says
+    # max_yaw_accel: 1.0  # [rad/s^2] the base's yaw braking, as its envelope says
     # reaction_time: 0.15  # [s] from a stop decided here to the base braking (a cycle and DDS)
     # source_timeout: 0.5  # [s] a camera (or the IMU) silent this long stops the chair
     # odom_timeout: 0.5  # [s] no /odom this long stops the chair

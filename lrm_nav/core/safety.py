@@ -117,6 +117,9 @@ class SafetySettings:
     # envelope's emergency_decel (the same parameter, from config/q500m_envelope.yaml).
     emergency_decel: float = setting(Envelope.__dataclass_fields__["emergency_decel"].default,
                                      "the base's braking on a protective stop, as its envelope says", "m/s^2")
+    # A turn brakes at the envelope's yaw acceleration (the same parameter as q500m_base's).
+    max_yaw_accel: float = setting(Envelope.__dataclass_fields__["max_yaw_accel"].default,
+                                   "the base's yaw braking, as its envelope says", "rad/s^2")
     reaction_time: float = setting(0.15, "from a stop decided here to the base braking (a cycle and DDS)", "s")
     source_timeout: float = setting(0.5, "a camera (or the IMU) silent this long stops the chair", "s")
     odom_timeout: float = setting(0.5, "no /odom this long stops the chair", "s")
@@ -125,8 +128,8 @@ class SafetySettings:
     def validate(self) -> None:
         if not self.source_timeout > 0.0 or not self.odom_timeout > 0.0 or not self.max_pose_variance > 0.0:
             raise ValueError("source_timeout, odom_timeout and max_pose_variance must be positive")
-        if not self.emergency_decel > 0.0 or self.reaction_time < 0.0:
-            raise ValueError("emergency_decel must be positive and reaction_time not negative")
+        if not self.emergency_decel > 0.0 or not self.max_yaw_accel > 0.0 or self.reaction_time < 0.0:
+            raise ValueError("emergency_decel and max_yaw_accel must be positive and reaction_time not negative")
 
 
 @dataclass(frozen=True)
@@ -206,7 +209,8 @@ class SafetyMonitor:
 
     # The approach rule moves the outline along the command in steps of this (s).
     APPROACH_STEP = 0.1
-    # A motion away in the stop zone is judged by where the outline is after this much of it (s).
+    # A motion away in the stop zone is judged by where the outline is after this much of it (s), at least
+    # twice the reaction time (see _stop_zone_limits).
     TURN_LOOKAHEAD = 0.3
     # Faster than slowdown_speed by more than this within slowdown_distance: a protective stop (m/s).
     OVERSPEED = 0.1
@@ -391,11 +395,13 @@ class SafetyMonitor:
             # Only a motion that takes the outline away from what is this near passes, slowly: backing off a
             # person pressed against the front, or a turn away from a jamb. Anything else would hold the
             # chair and whoever is in front of it in each other's way for good.
-            v_away = max(-zones.slowdown_speed, min(zones.slowdown_speed, v))
-            if v_away and self._moves_away(xy, distance, v_away, w):
-                v_out, w_out, why = v_away, w, "backing away" if v_away < 0.0 else "moving away"
-            elif w and self._moves_away(xy, distance, 0.0, w):
-                v_out, w_out, why = 0.0, w, "turning in place away"
+            v_most, w_most = self._stop_zone_limits()
+            v_away = max(-v_most, min(v_most, v))
+            w_away = max(-w_most, min(w_most, w))
+            if v_away and self._moves_away(xy, distance, v_away, w_away):
+                v_out, w_out, why = v_away, w_away, "backing away" if v_away < 0.0 else "moving away"
+            elif w_away and self._moves_away(xy, distance, 0.0, w_away):
+                v_out, w_out, why = 0.0, w_away, "turning in place away"
             else:
                 v_out, w_out, why = 0.0, 0.0, "stopped"
             return SafetyVerdict(v_out, w_out, SafetyState.STOP,
@@ -505,16 +511,30 @@ class SafetyMonitor:
         # Steps before the first hit are clear: at this fraction of the speed that hit comes at the horizon.
         return max(0.0, (first - self.APPROACH_STEP) / zones.time_to_collision)
 
+    def _lookahead(self) -> float:
+        return max(self.TURN_LOOKAHEAD, 2.0 * self.settings.reaction_time)
+
+    def _stop_zone_limits(self) -> tuple[float, float]:
+        """The speed (m/s) and yaw rate (rad/s) a motion away in the stop zone is held to: slow enough that
+        all the chair goes on after its command is cut (the reaction time at that rate, then braking at
+        emergency_decel and max_yaw_accel) lies within the look ahead ``_moves_away`` sweeps. At the top
+        yaw rate, 0.8 rad/s, a turn coasts 0.44 rad, where 0.3 s of it sweeps 0.24: a corner past a point's
+        nearest passage would come back nearer after the check. Shipped values: 0.3 m/s, 0.3 rad/s."""
+        s = self.settings
+        spare = self._lookahead() - s.reaction_time  # rate * (reaction + rate / 2a) <= rate * lookahead
+        return min(s.zones.slowdown_speed, 2.0 * s.emergency_decel * spare), 2.0 * s.max_yaw_accel * spare
+
     def _moves_away(self, xy, distance, v: float, w: float) -> bool:
         """Whether driving at (v, w) for a moment brings the outline no nearer any point in the stop zone
         and no other point into it (swept finely: a corner passing a point comes nearest between coarse
         samples)."""
         stop = self.settings.zones.stop_distance
-        reach = abs(v) * self.TURN_LOOKAHEAD + stop + max(self._outline[:2])  # points a moment's sweep can meet
+        lookahead = self._lookahead()
+        reach = abs(v) * lookahead + stop + max(self._outline[:2])  # points a moment's sweep can meet
         # A turn in place is judged on the points already in the zone alone, as it always was; a motion that
         # travels must also bring no other point into the zone.
         watched = distance <= (reach if v else stop)
-        moved = poses_along(v, w, np.linspace(0.0, self.TURN_LOOKAHEAD, 16)[1:])
+        moved = poses_along(v, w, np.linspace(0.0, lookahead, 16)[1:])
         after = outline_distance(in_frame(xy[watched], moved), self._outline)
         floor = np.minimum(distance[watched], stop)[None, :] - 1e-3
         return bool((after >= floor).all())

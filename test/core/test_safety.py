@@ -195,7 +195,7 @@ def _monitor_with_points(points):
     return m
 
 
-from hypothesis import given, settings as hypothesis_settings, strategies as st  # noqa: E402
+from hypothesis import example, given, settings as hypothesis_settings, strategies as st  # noqa: E402
 
 
 @hypothesis_settings(max_examples=150, deadline=None)
@@ -265,3 +265,48 @@ def test_a_stop_that_lets_a_turn_through_is_not_braked_and_a_wall_beside_is_no_e
     m = _monitor_with_points([(1.05, y) for y in np.linspace(-0.8, 0.8, 9)])
     m.set_odometry(0.0, (0.0, 0.0, 0.0), 0.0, velocity=(0.7, 0.0))
     assert m.check(0.7, 0.0, 0.0).protective
+
+
+def _coast(v: float, w: float, settings: SafetySettings) -> np.ndarray:
+    """Poses (n, 3) the chair passes through after (v, w) is cut off: on at that speed for the reaction time,
+    then braking, its speed at emergency_decel and its yaw rate at the envelope's max_yaw_accel (the gate's
+    braking on a protective stop)."""
+    from lrm_nav.core.q500m import Envelope
+
+    yaw_brake = Envelope().max_yaw_accel
+    stop = settings.reaction_time + max(abs(v) / settings.emergency_decel, abs(w) / yaw_brake)
+    times = np.linspace(0.0, stop, 200)[1:]
+    braking = np.clip(times - settings.reaction_time, 0.0, None)
+
+    def run(rate, brake):
+        held = np.minimum(times, settings.reaction_time) * abs(rate)
+        slowing = np.minimum(braking, abs(rate) / brake)
+        return math.copysign(1.0, rate) * (held + abs(rate) * slowing - 0.5 * brake * slowing ** 2)
+
+    x, yaw = run(v, settings.emergency_decel), run(w, yaw_brake)
+    if abs(w) < 1e-9:
+        return np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
+    # The arc of the command, run to the distance and angle the coast reaches (a bound: both stop together).
+    share = yaw / w
+    return np.stack([poses_along(v, w, np.array([s]))[0] for s in share])
+
+
+@hypothesis_settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-0.7, 0.7)), min_size=1, max_size=6),
+       st.floats(-0.3, 0.8), st.floats(-0.8, 0.8))
+# A point 3.6 cm off the left side, 0.15 rad ahead of square: turning right at 0.8 rad/s takes it past its
+# nearest within 0.3 rad, and the 0.44 rad the turn coasts once cut brings it 1.1 cm nearer than it was.
+@example(points=[(0.052, 0.346)], v=0.0, w=-0.8)
+def test_what_the_stop_zone_lets_through_can_stop_before_it_brings_the_outline_nearer(points, v, w):
+    # A turn or back-off let through in the stop zone must stay safe however its command ends: the next
+    # frame may stop it, and the chair then coasts on through the reaction time and its braking.
+    points = np.array(points)
+    outline = (1.1, 0.62, 0.0)
+    near = outline_distance(points, outline) <= 0.15
+    if not near.any():
+        return
+    m = _monitor_with_points(points)
+    verdict = m.check(v, w, 0.0)
+    before = outline_distance(points[near], outline)
+    after = outline_distance(in_frame(points[near], _coast(verdict.v, verdict.w, m.settings)), outline)
+    assert (after >= before[None, :] - 1e-3).all(), (verdict, after.min(axis=0), before)
