@@ -1,7 +1,8 @@
 # The simulated expeditionary field hospital (the paper's Fig. 3 layout): four tented treatment modules
 # around a central staging area, an exterior triage / arrival zone (west), a discharge / evacuation zone
 # (east), gravel walkways, and biohazard zones the chair must never enter. World frame, metres, x east.
-# Fixed across trials; terrain patches, slope patches and people are drawn per trial from a seed.
+# Fixed across trials; terrain patches, slope patches and people are drawn per trial from a seed
+# (no patch in a tent, no hill on a zone: a field hospital levels where patients wait).
 extent: [-28.0, -18.0, 28.0, 18.0]
 # Deployable treatment tents are about 6 x 10 m; each door (1.6 m) faces the staging area.
 tent_size: [10.0, 6.0]

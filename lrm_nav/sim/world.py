@@ -214,12 +214,21 @@ def generate_world(seed: int, rho: float, layout: dict) -> World:
     xmin, ymin, xmax, ymax = layout["extent"]
     n_terrain, n_slope = patch_counts(layout, rho)
 
-    def free_spot(radius):
-        # Patches lie outside the tents (and a margin round them, so that doors stay reachable).
+    # Where patients wait and are handed over (triage, staging, discharge): a field hospital levels them.
+    zones = [(*z["center"], z["size"][0] / 2.0, z["size"][1] / 2.0) for z in layout.get("zones", {}).values()]
+
+    def free_spot(radius, level=False):
+        # Patches lie outside the tents (and a margin round them, so that doors stay reachable); a hill lies
+        # off the zones too (seed 1 at rho 2.0 drew a 9.7 degree slope under triage, where every mission
+        # starts: beyond the chair's 8 degrees, so it could never set off).
         for _ in range(1000):
             x, y = rng.uniform(xmin + radius, xmax - radius), rng.uniform(ymin + radius, ymax - radius)
-            if not any(t.contains(x, y, margin=radius + 1.0) for t in tents):
-                return x, y
+            if any(t.contains(x, y, margin=radius + 1.0) for t in tents):
+                continue
+            if level and any(math.hypot(max(abs(x - cx) - hx, 0.0), max(abs(y - cy) - hy, 0.0)) < radius
+                             for cx, cy, hx, hy in zones):  # a hill levels out at its rim
+                continue
+            return x, y
         raise RuntimeError("no room for a patch")
 
     patches = []
@@ -230,7 +239,7 @@ def generate_world(seed: int, rho: float, layout: dict) -> World:
     hills = []
     for _ in range(n_slope):
         r = rng.uniform(*layout["slope_patch_radius"])
-        x, y = free_spot(r)
+        x, y = free_spot(r, level=True)
         steepest = math.radians(rng.uniform(*layout["slope_patch_max_deg"]))
         height = math.tan(steepest) * 2.0 * r / math.pi * (1.0 if rng.random() < 0.5 else -1.0)
         hills.append(Hill((float(x), float(y)), float(r), float(height)))

@@ -34,6 +34,19 @@ def test_rho_scales_the_patch_counts_as_the_paper(rho, counts):
     assert len(world.people) == 4
 
 
+@pytest.mark.parametrize("seed", [1, 6])
+def test_the_zones_where_patients_wait_are_level(seed):
+    # At rho 2.0, seed 1 drew a 9.7 degree hill under triage (where every mission starts) and seed 6 one of
+    # 17.8: the chair, held below its 8 degrees, could never set off.
+    world = generate_world(seed, 2.0)
+    assert len(world.hills) == 9  # the paper's count, still all drawn
+    for name, zone in LAYOUT["zones"].items():
+        (cx, cy), (sx, sy) = zone["center"], zone["size"]
+        x, y = np.meshgrid(np.linspace(cx - sx / 2, cx + sx / 2, 21), np.linspace(cy - sy / 2, cy + sy / 2, 21))
+        _, gx, gy = world.ground(x.ravel(), y.ravel())
+        assert np.degrees(np.arctan(np.hypot(gx, gy))).max() < 0.1, name
+
+
 def test_layout_has_the_papers_zones_and_real_tent_sizes():
     world = generate_world(0, 1.0)
     assert len(world.tents) == 4 and all(t.size == (10.0, 6.0) for t in world.tents)
