@@ -13,6 +13,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <!-- tf2 and Nav2's NavigateToPose: ros-jazzy-tf2-msgs and ros-jazzy-nav2-msgs on a ROS install; the pip
@@ -35,6 +36,10 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
   <exec_depend>python3-torch</exec_depend>
+  <!-- The dispatch console (lrm_console). -->
+  <exec_depend>python3-fastapi</exec_depend>
+  <exec_depend>python3-uvicorn</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
   <!-- transformers, pymunk, rosbags, onnxruntime, ray, small_gicp and evo have no rosdep key on every platform: pip, see README.md -->
 
   <test_depend>python3-pytest</test_depend>

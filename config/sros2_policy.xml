@@ -469,6 +469,38 @@
         </profile>
       </profiles>
     </enclave>
+    <enclave path="/lrm_nav/lrm_console">
+      <profiles>
+        <profile ns="/" node="lrm_console">
+          <topics publish="ALLOW">
+            <topic>/goal_pose</topic>
+            <topic>/lrm/estop</topic>
+            <topic>/parameter_events</topic>
+            <topic>/rosout</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>/lrm/mission/status</topic>
+            <topic>/lrm/mppi/plan</topic>
+            <topic>/lrm/pose</topic>
+            <topic>/lrm/risk/dynamic</topic>
+            <topic>/lrm/risk/fused</topic>
+            <topic>/lrm/route</topic>
+            <topic>/lrm/safety/state</topic>
+            <topic>/lrm/sim/contacts_by</topic>
+            <topic>/lrm/sim/truth</topic>
+            <topic>/navigate_to_pose/_action/feedback</topic>
+            <topic>/navigate_to_pose/_action/status</topic>
+            <topic>/parameter_events</topic>
+          </topics>
+          <services request="ALLOW">
+            <service>/lrm/estop/reset</service>
+            <service>/navigate_to_pose/_action/cancel_goal</service>
+            <service>/navigate_to_pose/_action/get_result</service>
+            <service>/navigate_to_pose/_action/send_goal</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
     <enclave path="/lrm_nav/lrm_bringup">
       <profiles>
         <profile ns="/" node="lrm_bringup">

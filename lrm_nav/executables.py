@@ -30,6 +30,9 @@ EXECUTABLES = {
 
 # The bring-up's own console script (lrm_nav.orchestration.bringup), beside one per node.
 BRINGUP_SCRIPT = "lrm_nav_bringup = lrm_nav.orchestration.bringup:main"
+# The dispatch console (lrm_nav.console): a web page and JSON API over the running stack, a DDS client of it
+# (goals, /lrm/estop, /lrm/estop/reset; never a velocity), not a lifecycle node of the graph.
+CONSOLE_SCRIPT = "lrm_console = lrm_nav.console.main:main"
 
 # Bring-up order by role: the layers, then fusion, the monitor and the controller, the base (the chair
 # moves last), a bag player after everything it feeds; an executable not named here comes last.
@@ -44,8 +47,9 @@ DEMO_GRAPH = ("field_sim", "localizer", "slope_layer", "static_layer", "terrain_
 
 
 def console_scripts() -> list:
-    """setup.py's console scripts: ``<name> = lrm_nav.nodes.<name>:main`` for each, and the bring-up."""
-    return [f"{name} = lrm_nav.nodes.{name}:main" for name in EXECUTABLES] + [BRINGUP_SCRIPT]
+    """setup.py's console scripts: ``<name> = lrm_nav.nodes.<name>:main`` for each, the bring-up and the
+    console."""
+    return [f"{name} = lrm_nav.nodes.{name}:main" for name in EXECUTABLES] + [BRINGUP_SCRIPT, CONSOLE_SCRIPT]
 
 
 # Each executable's own params file in config/, where it is not ``<name>.yaml``.

@@ -30,7 +30,7 @@ def imports(path: Path) -> set:
 
 
 # The package's layers, each a folder; at the root only the executable registry (``executables``).
-LAYERS = ("core", "io", "sim", "nodes", "orchestration", "study", "demo", "tools")
+LAYERS = ("core", "io", "sim", "nodes", "orchestration", "study", "demo", "console", "tools")
 
 
 def layer(module: str) -> str:
@@ -45,11 +45,14 @@ def layer(module: str) -> str:
 # nodes: core, io, sim and the registry, never another node. orchestration (bring-up, missions, chaos,
 # lifecycle manager, processes, DDS): core, io and the registry, never a node or the simulator. study:
 # core, io, sim (it drives the core pipeline, no processes). demo and tools: anything but a node's module.
+# console (the dispatch console, an app like the demo): core, io, the site's layout (sim), the mission
+# runner (orchestration); the demo starts it.
 ALLOWED = {"core": {"core"}, "io": {"core", "io", "registry"}, "sim": {"core", "sim", "io"},
            "nodes": {"core", "io", "sim", "nodes", "registry"},
            "orchestration": {"core", "io", "orchestration", "registry"},
            "study": {"core", "io", "sim", "study", "registry"},
-           "demo": {"core", "io", "sim", "orchestration", "demo", "registry"},
+           "demo": {"core", "io", "sim", "orchestration", "demo", "console", "registry"},
+           "console": {"core", "io", "sim", "orchestration", "console", "registry"},
            "tools": {"core", "io", "tools", "registry"}, "registry": set()}
 SIM_MAY_USE = ("lrm_nav.io.dem", "lrm_nav.io.ply", "lrm_nav.io.paths")  # file writers, no ROS
 

@@ -121,6 +121,39 @@ def soak(args) -> int:
     return code
 
 
+def console(args) -> int:
+    """``--console``: the simulated stack with the dispatch console and no missions of its own (they come
+    from the page or its API), until Ctrl-C. The console runs as its own process, a DDS client of the graph
+    like any other; its history is <out>/console/console.sqlite, kept from one run to the next."""
+    import os
+    import secrets
+    import signal
+    import subprocess
+    import sys
+
+    from lrm_nav.console.main import TOKEN_ENV
+    from lrm_nav.orchestration.bringup import run
+
+    args.missions = []
+    out, world, spec_path, site = prepare(args, "console")
+    token = os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(16)
+    command = [sys.executable, "-m", "lrm_nav.console.main", "--db", str(out / "console.sqlite"),
+               "--host", args.console_host, "--port", str(args.console_port)]
+    proc = subprocess.Popen(command, env={**os.environ, TOKEN_ENV: token})
+    print(f"console: http://{args.console_host}:{args.console_port}/ (staff token: {token}); field hospital seed "
+          f"{args.seed}, rho {args.rho}, {args.method}; Ctrl-C ends it", flush=True)
+    try:
+        code, _ = run(spec_path, log_dir=out / "logs", quiet=args.quiet)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=15.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return code
+
+
 def write_summary(out: Path, rows: list, outages: list, args) -> str:
     """summary.md: a row per mission (reached, time, path, clearance, risk, contacts by kind, stalls, safety
     stops, ride comfort), each recovery step, and the outages; returns its table."""
@@ -183,7 +216,16 @@ def main(argv=None) -> int:
                         help="compressed (default): every camera frame as image_transport's compressed and "
                              "compressedDepth, a field bag bag_replay plays into the layers; reduced: raw frames, "
                              f"one in {CAMERA_EVERY}")
+    parser.add_argument("--console", action="store_true",
+                        help="the dispatch console over the simulated stack, no missions of its own (they come "
+                             "from the page, http://127.0.0.1:8080/ by default), until Ctrl-C")
+    parser.add_argument("--console-host", default="127.0.0.1",
+                        help="the console's address (default 127.0.0.1; on another the token the demo prints, or "
+                             "LRM_CONSOLE_TOKEN, guards it)")
+    parser.add_argument("--console-port", type=int, default=8080)
     args = parser.parse_args(argv)
+    if args.console:
+        return console(args)
     if args.soak is not None:
         return soak(args)
     out, world, spec_path, site = prepare(args, "demo")

@@ -14,12 +14,12 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 class BackgroundNode:
     """``rclpy`` node ``name`` in its own context (optionally its own ROS domain), spinning in a thread."""
 
-    def __init__(self, name: str, domain_id: int | None = None):
+    def __init__(self, name: str, domain_id: int | None = None, args: list | None = None):
         self.context = rclpy.Context()
         if domain_id is None:
-            rclpy.init(context=self.context)
+            rclpy.init(args=args, context=self.context)
         else:
-            rclpy.init(context=self.context, domain_id=domain_id)
+            rclpy.init(args=args, context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

@@ -90,3 +90,22 @@ def patch_counts(layout: dict, rho: float) -> tuple[int, int]:
         ref = table[-1] if rho > rhos[-1] else table[0]
         terrain, slope = ref[1][0] * rho / ref[0], ref[1][1] * rho / ref[0]
     return int(round(terrain)), int(round(slope))
+
+
+def tents_of(layout: dict) -> list:
+    """The site's tents, as ``layout`` (config/field_hospital.yaml, parsed) places them."""
+    return [Tent(name, tuple(t["center"]), tuple(layout["tent_size"]), t["door"], float(layout["door_width"]))
+            for name, t in layout["tents"].items()]
+
+
+def place_of(layout: dict, tents: list, name: str) -> tuple:
+    """A named place: triage, discharge, staging (a zone's centre), or a module (its inside) / <module>_door."""
+    zones = layout["zones"]
+    if name in zones:
+        return tuple(zones[name]["center"])
+    for tent in tents:
+        if name == tent.name:
+            return tent.inside
+        if name == f"{tent.name}_door":
+            return tent.doorstep
+    raise KeyError(f"no place named {name!r}")

@@ -16,8 +16,8 @@ import numpy as np
 from lrm_nav.core.compiled import jit
 from lrm_nav.core.geometry import bilinear_at, inside_polygon, points_in_polygon
 from lrm_nav.sim.crowd import Person
-from lrm_nav.sim.layout import (PATCH_TYPES, SURFACE_ADE, SURFACE_NAMES, SURFACES, TENT_HEIGHT, WALL_THICKNESS, Tent,
-                                patch_counts, walkway_polygons)
+from lrm_nav.sim.layout import (PATCH_TYPES, SURFACE_ADE, SURFACE_NAMES, SURFACES, TENT_HEIGHT, WALL_THICKNESS,
+                                patch_counts, place_of, tents_of, walkway_polygons)
 from lrm_nav.sim.scenario import TERRAIN_TYPES, Drop, Hill, Patch, Scenario
 
 
@@ -41,15 +41,7 @@ class World:
 
     def place(self, name: str) -> tuple:
         """A named place: triage, discharge, staging, or a module (its inside) / <module>_door."""
-        zones = self.layout["zones"]
-        if name in zones:
-            return tuple(zones[name]["center"])
-        for tent in self.tents:
-            if name == tent.name:
-                return tent.inside
-            if name == f"{tent.name}_door":
-                return tent.doorstep
-        raise KeyError(f"no place named {name!r}")
+        return place_of(self.layout, self.tents, name)
 
     # Ground truth ------------------------------------------------------------------------------------
     def ground(self, x, y):
@@ -226,8 +218,7 @@ def generate_world(seed: int, rho: float, layout: dict) -> World:
     """The world of trial ``seed`` at density ``rho`` on ``layout`` (config/field_hospital.yaml, parsed); the
     same arguments always give the same world."""
     rng = np.random.default_rng(seed)
-    tents = [Tent(name, tuple(t["center"]), tuple(layout["tent_size"]), t["door"], float(layout["door_width"]))
-             for name, t in layout["tents"].items()]
+    tents = tents_of(layout)
     xmin, ymin, xmax, ymax = layout["extent"]
     n_terrain, n_slope = patch_counts(layout, rho)
 

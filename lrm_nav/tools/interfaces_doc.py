@@ -134,7 +134,9 @@ fails when this file is out of date.
   and the latched `/lrm/estop` (cleared by
   `/lrm/estop/reset`); the bases obey `/cmd_vel` only while every publisher on it is in
   `allowed_cmd_publishers`, brake at `emergency_decel` on `/lrm/estop` and on the monitor's protective
-  stops, and limit acceleration, braking and jerk otherwise.
+  stops, and limit acceleration, braking and jerk otherwise. The dispatch console (`lrm_console`) adds no
+  path around the monitor: it sends goals (`navigate_to_pose`), `/lrm/estop` and the `/lrm/estop/reset`
+  call, and nothing to `/cmd_vel` or `/cmd_vel_nav` (its browser test checks the graph for it).
 - Drop-offs (a kerb, a ditch, a raised floor's edge): `dynamic_layer` and `safety_monitor` read them from
   the same raw depth by the same rule and parameters: along each image column, a return that lies more than
   `max_drop` below the lowest ground of the 0.3 m before a ground return up to `max_gap_rows` rows
@@ -176,6 +178,54 @@ fails when this file is out of date.
   pair for `terrain_layer`, the forward pair and the side depth cameras for `dynamic_layer`,
   `safety_monitor`, `localizer` and `field_sim`) and `q500m_envelope.yaml` (the chair's envelope, `/**`), given after
   the node's own file so that a `-p name:=value` still wins.
+"""
+
+
+CONSOLE = """\
+## Dispatch console
+
+`lrm_console` (a console script, not a lifecycle node of the graph: a DDS client of it like RViz) serves a
+page and a JSON API from the chair's laptop; `scripts/demo --console` starts the simulated stack with it and
+no missions of its own (they come from the page or the API), until Ctrl-C, and prints the staff token it
+made. Options: `--host` (default `127.0.0.1`; any other address only with a token configured), `--port`
+(8080), `--token` or `LRM_CONSOLE_TOKEN` (at least 12 characters; made and printed when neither is set on
+localhost), `--db` (the SQLite history, WAL; default `$XDG_STATE_HOME/lrm_nav/console.sqlite`), `--site` (the
+layout YAML whose zones and modules are the places; default `config/field_hospital.yaml`), `--pose-topic`
+(`/lrm/pose`), `--board-seconds` (5: the wait at a pickup), `--rate` (5: the page's full updates a second).
+
+- A transport goes from the chair's place to its `from` (leaving a tent by its doorstep, entering one by
+  its own), waits `--board-seconds`, then to its `to`, each leg as the bring-up's missions go
+  (`navigate_to_pose` goals, the truth checked in a simulation); a leg's timeout is 40 s + 7 s per metre of
+  its straight-line length. The queue goes by `priority` (0 routine to 9; higher first), then first come.
+  No transport starts while the emergency stop is latched. A transport found `active` at start (the console
+  crashed or was restarted) goes on from the leg it was on; stopping the console cancels the goal under way
+  (the chair stops) and leaves the transport active.
+- States: `queued`, `active` (with `leg`: `to pickup`, `boarding`, `to destination`), `reached`,
+  `aborted` (with the mission runner's reason: the controller's, `timed out ...`, or the chair off the goal),
+  `cancelled`.
+- JSON API (OpenAPI at `/openapi.json`, pages at `/docs`); the token as `Authorization: Bearer <token>`:
+  - `GET /api/places` `[{"name", "label", "kind": zone|module, "x", "y"}]`; `GET /api/map` the site's
+    extent, tent walls, walkways, keep-outs, zones and places;
+  - `GET /api/state` `{"time", "pose": {"x", "y", "yaw", "stamp"}, "route", "plan" ([[x, y], ...]), "risk"
+    (the fused window: origin, resolution, width, height, data), "people" (dynamic-layer cells of risk 50 or
+    more: the moving hazards the cameras see), "safety" (the monitor's JSON), "safety_words" ("stopped:
+    nearest 0.30 m away (...)"), "mission" (the active transport, its `status` from `/lrm/mission/status`
+    and `eta_s`), "queue", "estop", "contacts"}`;
+  - `POST /api/transports` `{"from", "to", "priority", "patient"}` (token) -> `201 {"id"}`;
+    `GET /api/transports/{id}` -> `{"id", "from", "to", "priority", "patient", "state", "reason", "leg",
+    "created", "started", "ended", "contacts", "safety_stops"}` (unix seconds; contacts from
+    `/lrm/sim/contacts_by` in a simulation, protective stops the monitor began, while it was active);
+    `DELETE /api/transports/{id}` (token) cancels (409 once ended); `GET /api/transports` the history, newest
+    first (`?limit=`, 200); `GET /api/transports.csv` all of it as CSV;
+  - `POST /api/estop` (no token: anyone may stop the chair) publishes `/lrm/estop` true;
+    `POST /api/estop/reset` (token) publishes it false and calls `/lrm/estop/reset` (409 with the monitor's
+    answer when refused); `GET /api/auth` (token) checks a token;
+  - refused, changing nothing: without the token where one is needed `401`; malformed JSON, a missing,
+    unknown or out-of-range field `422`; an unknown place or from = to `400`; a body over 4096 bytes `413`;
+    more than 20 changing requests (POST, DELETE) from one address in 10 s `429`; over 50 queued `409`.
+  - `/ws` (websocket): first `{"type": "map", "map": ...}`, then `{"type": "state", "state": ...}` (as
+    `GET /api/state`) `--rate` times a second and, between them, `{"type": "pose", "pose": ...}` within
+    50 ms of each new pose.
 """
 
 
@@ -247,6 +297,7 @@ def render() -> str:
                 "Jazzy install; the same console script from the Python environment elsewhere. Every parameter "
                 "is read-only once the node runs, but those marked."]
     sections += [executable_section(name) for name in EXECUTABLES]
+    sections.append(CONSOLE.rstrip())
     sections.append(SOAK.rstrip())
     return "\n\n".join(sections) + "\n"
 

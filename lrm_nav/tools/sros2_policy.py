@@ -26,7 +26,10 @@ POLICY = Path(__file__).resolve().parents[2] / "config" / "sros2_policy.xml"
 # Nodes outside the registry that the policy lets in: who may press the emergency stop (a nurse's button
 # node, the passenger's switch) and clear it, and the bring-up's own node (missions and lifecycle; it
 # neither drives nor stops the chair).
-ESTOP_PUBLISHERS = ("estop_button",)
+# The dispatch console (lrm_console): goals as the bring-up sends them, the stop and its reset, and what
+# its page shows; never a velocity.
+CONSOLE = "lrm_console"
+ESTOP_PUBLISHERS = ("estop_button", CONSOLE)
 BRINGUP = "lrm_bringup"
 # What every managed rclpy node of ours publishes, subscribes and answers besides its own interfaces.
 COMMON_PUBLISH = ("/rosout", "/parameter_events", "/diagnostics")  # and /<node>/transition_event: the registry
@@ -52,7 +55,7 @@ def node_rules(executable: str) -> dict:
 
 
 def extra_rules() -> dict:
-    """The nodes outside the registry: the emergency-stop buttons and the bring-up's harness."""
+    """The nodes outside the registry: the emergency-stop buttons, the bring-up's harness and the console."""
     button = {"publish": sorted({"/rosout", "/parameter_events", "/lrm/estop"}), "subscribe": ["/parameter_events"],
               "reply": [], "request": ["/lrm/estop/reset"]}
     lifecycle = sorted(f"/{name}/{service}" for name in EXECUTABLES for service in LIFECYCLE_SERVICES)
@@ -63,7 +66,13 @@ def extra_rules() -> dict:
                                     "/lrm/sim/clearance", "/navigate_to_pose/_action/feedback",
                                     "/navigate_to_pose/_action/status"}),
                "reply": [], "request": sorted(lifecycle + navigate)}
-    return {**{name: button for name in ESTOP_PUBLISHERS}, BRINGUP: bringup}
+    console = {"publish": sorted({"/rosout", "/parameter_events", "/goal_pose", "/lrm/estop"}),
+               "subscribe": sorted({"/parameter_events", "/lrm/mission/status", "/lrm/pose", "/lrm/sim/truth",
+                                    "/lrm/safety/state", "/lrm/sim/contacts_by", "/lrm/route", "/lrm/mppi/plan",
+                                    "/lrm/risk/fused", "/lrm/risk/dynamic", "/navigate_to_pose/_action/feedback",
+                                    "/navigate_to_pose/_action/status"}),
+               "reply": [], "request": sorted(navigate + ["/lrm/estop/reset"])}
+    return {**{name: button for name in ESTOP_PUBLISHERS}, BRINGUP: bringup, CONSOLE: console}  # console last
 
 
 def all_rules() -> dict:
