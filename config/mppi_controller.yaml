@@ -33,7 +33,7 @@ mppi_controller:
     # seed: 0,  # seed of the noise
     # noise_bank: 16384,  # pre-drawn noise sequences (K random ones per cycle); 0 draws fresh noise every cycle
     # noise_refresh: 32,  # bank sequences redrawn per cycle (the bank turns over every noise_bank / noise_refresh cycles, 51 s at 10 Hz)
-    # critics: ["risk", "terminal", "heading", "route"],  # the critics that score rollouts, by name: risk, terminal, heading, route
+    # critics: ["risk", "terminal", "heading", "route", "zones"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones
     # risk.enabled: true,  # whether the critic adds its term
     # risk.power: 1,  # its cost is (weight * term) ** power
     # risk.weight: 1.0,  # w_risk: weight of sum_t mu over the footprint (1 in the paper)
@@ -47,6 +47,9 @@ mppi_controller:
     # route.enabled: true,  # whether the critic adds its term
     # route.power: 1,  # its cost is (weight * term) ** power
     # route.weight: 2.0,  # [1/m] beyond the paper: weight of the mean distance from the global route
+    # zones.enabled: true,  # whether the critic adds its term
+    # zones.power: 1,  # its cost is (weight * term) ** power
+    # zones.weight: 10.0,  # [s/m] beyond the paper: weight of the speed above what the safety monitor's zones allow, summed over a rollout's steps
     # footprint: [1.1, 0.62],  # [m] the chair's outline [length, width] or [length, width, x_offset ahead of base_link]
     # footprint_padding: 0.05,  # [m] safety margin added all round the outline
     # goal_tolerance: 0.3,  # [m] the goal is reached within this distance
@@ -73,6 +76,11 @@ mppi_controller:
     # spin_tolerance: 0.25,  # [rad] ... until the heading is within this of the route's
     # behaviour_timeout: 10.0,  # [s] a back-up or turn not done in this long is cut short
     # max_recoveries: 3,  # stalls in a row, each with its recoveries, before the goal is aborted
+    # stop_distance: 0.15,  # [m] obstacle points this close to the outline stop the chair
+    # slowdown_distance: 0.8,  # [m] obstacle points this close to the outline hold the speed down
+    # slowdown_speed: 0.3,  # [m/s] the speed held near obstacles, when leaning, and reversing
+    # time_to_collision: 1.5,  # [s] the outline moved along the command this long must reach no obstacle point
+    # zone_governor: true,  # hold the command sent to the safety monitor's zones on the fused map (its slowdown band and speed, a braking curve before it, its time-to-collision rule), so the monitor need not act
     # pose_topic: "/lrm/pose",  # the chair's pose in world_frame, geometry_msgs/PoseWithCovarianceStamped at the odometry's rate: the localizer's (which can carry AMCL's or RTAB-Map's, external_pose_topic)
     # odom_frame: "odom",  # frame of /odom (the odometry's own, drifting); its twist is the chair's velocity
     # rate: 10.0,  # [Hz] control cycles per second

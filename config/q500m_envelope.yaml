@@ -19,4 +19,8 @@
     # cmd_timeout: 0.5,  # [s] without a command for this long the chair brakes to a stop
     # max_tilt_deg: 8.0,  # [deg] above this roll or pitch the chair may not drive forward [M]
     # slow_tilt_deg: 5.0,  # [deg] above this roll or pitch the speed is held to slowdown_speed [C]
+    # stop_distance: 0.15,  # [m] obstacle points this close to the outline stop the chair
+    # slowdown_distance: 0.8,  # [m] obstacle points this close to the outline hold the speed down
+    # slowdown_speed: 0.3,  # [m/s] the speed held near obstacles, when leaning, and reversing
+    # time_to_collision: 1.5,  # [s] the outline moved along the command this long must reach no obstacle point
   }

@@ -92,6 +92,28 @@ class TiltLimits:
                              f"{self.max_tilt_deg}")
 
 
+@dataclass(frozen=True)
+class ZoneLimits:
+    """The numbers of the monitor's stop, slowdown and approach rules: what ``safety_monitor`` enforces on
+    raw depth and what ``mppi_controller`` plans within on the fused map (Issue 38: a planner that keeps
+    out of the monitor's way), both from config/q500m_envelope.yaml (its ``/**`` section, which every node reads)."""
+
+    # At 0.8 m/s and 2 m/s^2 of emergency braking the chair needs 0.16 m; the approach rule keeps it slower
+    # than that near anything, so the stop zone is the last line, not the brake.
+    stop_distance: float = setting(0.15, "obstacle points this close to the outline stop the chair", "m")
+    slowdown_distance: float = setting(0.8, "obstacle points this close to the outline hold the speed down", "m")
+    slowdown_speed: float = setting(0.3, "the speed held near obstacles, when leaning, and reversing", "m/s")
+    time_to_collision: float = setting(1.5, "the outline moved along the command this long must reach no "
+                                            "obstacle point", "s")
+
+    def validate(self) -> None:
+        if not 0.0 <= self.stop_distance < self.slowdown_distance:
+            raise ValueError(f"need 0 <= stop_distance < slowdown_distance, got {self.stop_distance}, "
+                             f"{self.slowdown_distance}")
+        if not self.slowdown_speed > 0.0 or not self.time_to_collision > 0.0:
+            raise ValueError("slowdown_speed and time_to_collision must be positive")
+
+
 # The Q500M's outline (m): length and width of the rectangle that holds chair and patient.
 Q500M_OUTLINE = (1.10, 0.62)
 

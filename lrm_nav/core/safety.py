@@ -19,7 +19,7 @@ import numpy as np
 
 from lrm_nav.core.geometry import between2, compose2, wrap_angle
 from lrm_nav.core.camera import ClearanceBand, DropBand, Intrinsics, Pose3, drop_edges, rig_cameras
-from lrm_nav.core.q500m import Q500M_OUTLINE, Envelope, TiltLimits
+from lrm_nav.core.q500m import Q500M_OUTLINE, Envelope, TiltLimits, ZoneLimits
 from lrm_nav.core.settings import CameraRig, nested, setting
 
 
@@ -80,13 +80,7 @@ class SafetyZones:
     footprint: tuple[float, ...] = setting(Q500M_OUTLINE, "the chair's outline [length, width] or [length, "
                                                           "width, x_offset] on base_link, as the controller has it",
                                            "m")
-    # At 0.8 m/s and 2 m/s^2 of emergency braking the chair needs 0.16 m; the approach rule keeps it slower
-    # than that near anything, so the stop zone is the last line, not the brake.
-    stop_distance: float = setting(0.15, "obstacle points this close to the outline stop the chair", "m")
-    slowdown_distance: float = setting(0.8, "obstacle points this close to the outline hold the speed down", "m")
-    slowdown_speed: float = setting(0.3, "the speed held near obstacles, when leaning, and reversing", "m/s")
-    time_to_collision: float = setting(1.5, "the outline moved along the command this long must reach no "
-                                            "obstacle point", "s")
+    limits: ZoneLimits = nested(ZoneLimits)
     # At the envelope's 0.8 m/s the approach rule looks 1.2 m ahead; points beyond this cannot matter.
     watch_distance: float = setting(3.0, "obstacle points farther than this from the outline are not kept", "m")
     min_points: int = setting(5, "obstacle points a zone needs before it acts (one noisy pixel is not a person)")
@@ -95,14 +89,18 @@ class SafetyZones:
         if len(self.footprint) not in (2, 3) or min(self.footprint[:2]) <= 0.0:
             raise ValueError(f"footprint must be [length, width] or [length, width, x_offset], got "
                              f"{list(self.footprint)}")
-        if not 0.0 <= self.stop_distance < self.slowdown_distance:
-            raise ValueError(f"need 0 <= stop_distance < slowdown_distance, got {self.stop_distance}, "
-                             f"{self.slowdown_distance}")
-        if not self.slowdown_speed > 0.0 or not self.time_to_collision > 0.0 or self.min_points < 1:
-            raise ValueError("slowdown_speed and time_to_collision must be positive, min_points at least 1")
+        self.limits.validate()
+        if self.min_points < 1:
+            raise ValueError(f"min_points must be at least 1, got {self.min_points}")
         if self.watch_distance < self.slowdown_distance:
             raise ValueError(f"watch_distance ({self.watch_distance}) must not be below slowdown_distance "
                              f"({self.slowdown_distance})")
+
+    # The limits read as the zones' own (zones.stop_distance): the monitor's rules name them so.
+    stop_distance = property(lambda self: self.limits.stop_distance)
+    slowdown_distance = property(lambda self: self.limits.slowdown_distance)
+    slowdown_speed = property(lambda self: self.limits.slowdown_speed)
+    time_to_collision = property(lambda self: self.limits.time_to_collision)
 
     @property
     def outline(self) -> tuple[float, float, float]:

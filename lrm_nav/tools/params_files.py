@@ -41,8 +41,8 @@ def same(value, default) -> bool:
 
 
 # Shared params files that hold one part's settings for every node (``/**``), generated the same way:
-# the chair's envelope and tilt limits. (camera_rig.yaml is the deployment's own: the cameras and mounts.)
-SHARED = {"q500m_envelope.yaml": ("lrm_nav.core.q500m", ("DriveSettings", "TiltLimits"))}
+# the chair's envelope, tilt limits and the safety zones. (camera_rig.yaml is the deployment's own: the cameras and mounts.)
+SHARED = {"q500m_envelope.yaml": ("lrm_nav.core.q500m", ("DriveSettings", "TiltLimits", "ZoneLimits"))}
 
 
 def _shared_parameters(name: str) -> list:

@@ -22,7 +22,8 @@ from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
 from lrm_nav.core.mppi.recovery import DrivenPath, Recovery, RecoverySettings
 from lrm_nav.core.mppi.route import RouteSettings, lookahead_point
 from lrm_nav.core.mppi.stall import StallMonitor
-from lrm_nav.core.q500m import Q500M_OUTLINE, Footprint
+from lrm_nav.core.mppi.zones import ZoneField, govern
+from lrm_nav.core.q500m import Q500M_OUTLINE, Footprint, ZoneLimits
 from lrm_nav.core.settings import check, nested, setting
 
 
@@ -68,6 +69,12 @@ class ControllerSettings:
     map_timeout: float = setting(0.5, "stop when the newest fused map is older than this", "s")
     odom_timeout: float = setting(0.5, "stop when the newest pose is older than this", "s")
     recovery: RecoverySettings = nested(RecoverySettings)
+    # The safety monitor's zones (config/q500m_envelope.yaml, the values the monitor reads too): the zones
+    # critic plans within them and the governor holds the command sent to them (core.mppi.zones).
+    zones: ZoneLimits = nested(ZoneLimits)
+    zone_governor: bool = setting(True, "hold the command sent to the safety monitor's zones on the fused map "
+                                        "(its slowdown band and speed, a braking curve before it, its "
+                                        "time-to-collision rule), so the monitor need not act")
 
     def validate(self) -> None:
         if len(self.footprint) not in (2, 3) or min(self.footprint[:2]) <= 0:
@@ -110,6 +117,10 @@ class NavigationController:
         self.settings = settings
         self.footprint = settings.footprint_model()
         self.optimizer = MPPIOptimizer(settings.mppi, settings.critics)
+        for critic in self.optimizer.critics:
+            if hasattr(critic, "configure"):  # the zones critic reads the monitor's zones
+                critic.configure(settings.zones, settings.mppi.accel, settings.mppi.dt)
+        self.zone_field: ZoneField | None = None
         self.goal = None
         self.costmap: FootprintCostMap | None = None
         self.window = None  # (mu, geometry) of the newest fused map
@@ -178,6 +189,7 @@ class NavigationController:
             return  # the same map again: keep the prepared cost map
         self.window = (mu, geometry)
         self.costmap = FootprintCostMap(mu, geometry, self.footprint, self._lethal)
+        self.zone_field = ZoneField(self.costmap)
         self.routes.window_changed()
 
     def _settle_radius(self) -> float:
@@ -297,9 +309,15 @@ class NavigationController:
             remaining = float(np.hypot(*np.diff(route[nearest:], axis=0).T).sum())
             target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
         result = self.optimizer.optimize(pose, velocity, self.costmap, target, self.routes.field, cost_to_go,
-                                         (gx, gy, self.settings.goal_tolerance))
+                                         (gx, gy, self.settings.goal_tolerance), self.zone_field)
         if result.blocked:
             return self._note(Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: "
                                        "stopping", route=route, target=target), result.in_clearance, pose)
-        return self._note(Decision(result.command, State.ACTIVE, "tracking the route", result.plan, route,
-                                   target), result.in_clearance, pose, velocity)
+        command, reason = result.command, "tracking the route"
+        if self.settings.zone_governor:
+            s = self.settings
+            v, w, why = govern(command, pose, self.zone_field, s.zones, s.mppi.accel, s.mppi.v_max)
+            if why:
+                command, reason = (v, w), f"tracking the route ({why})"
+        return self._note(Decision(command, State.ACTIVE, reason, result.plan, route, target), result.in_clearance,
+                          pose, velocity)

@@ -21,6 +21,8 @@ import numpy as np
 
 from lrm_nav.core.geometry import wrap_angle
 from lrm_nav.core.mppi.costmap import IN_CLEARANCE, FootprintCostMap
+from lrm_nav.core.mppi.zones import zone_excess
+from lrm_nav.core.q500m import ZoneLimits
 from lrm_nav.core.settings import nested, setting
 
 
@@ -40,6 +42,8 @@ class CriticData:
     cost_to_go: object | None = None
     # (h, k): whether each rollout has reached the goal at or before each step (None: no goal given).
     arrived: np.ndarray | None = None
+    zones: object | None = None  # zones.ZoneField: the chair's clearance on this map (None: not known)
+    start: tuple = (0.0, 0.0)  # (x, y) the rollouts start from
     _near_goal: tuple | None = None
 
     def running(self) -> np.ndarray | float:
@@ -49,6 +53,10 @@ class CriticData:
         before = np.zeros_like(self.arrived)
         before[1:] = self.arrived[:-1]
         return (~before).astype(np.float32)
+
+    def running_mask(self) -> np.ndarray:
+        """``running()`` as a full (h, k) float32 array."""
+        return np.ascontiguousarray(np.broadcast_to(self.running(), self.x.shape), dtype=np.float32)
 
     def ended(self) -> np.ndarray | float:
         """(k,) 0 for rollouts that reached the goal, else 1: their terminal terms are nil."""
@@ -120,6 +128,12 @@ class HeadingCriticSettings(_Critic):
 @dataclass(frozen=True)
 class RouteCriticSettings(_Critic):
     weight: float = setting(2.0, "beyond the paper: weight of the mean distance from the global route", "1/m")
+
+
+@dataclass(frozen=True)
+class ZoneCriticSettings(_Critic):
+    weight: float = setting(10.0, "beyond the paper: weight of the speed above what the safety monitor's zones "
+                                  "allow, summed over a rollout's steps", "s/m")
 
 
 class Critic:
@@ -201,8 +215,28 @@ class RouteCritic(Critic):
         return data.route.lookup(data.x, data.y).mean(axis=0)
 
 
+class ZoneCritic(Critic):
+    """sum_t of the speed above what the safety monitor's zones allow at each pose (beyond the paper: the
+    planner keeps out of the monitor's way; core.mppi.zones). Nothing where the map's clearance is not
+    known. ``configure`` gives it the monitor's ZoneLimits and the rollouts' deceleration and step."""
+
+    def __init__(self, settings: ZoneCriticSettings):
+        super().__init__(settings)
+        self.limits, self.decel, self.dt = ZoneLimits(), 0.5, 0.1
+
+    def configure(self, limits: ZoneLimits, decel: float, dt: float) -> None:
+        self.limits, self.decel, self.dt = limits, float(decel), float(dt)
+
+    def term(self, data: CriticData) -> np.ndarray:
+        if data.zones is None:
+            return np.zeros(data.x.shape[1], dtype=np.float32)
+        return zone_excess(data.rollout, data.start, data.zones, self.limits, self.decel, self.dt,
+                           data.running_mask())
+
+
 # The critics by name: the ``critics`` parameter picks from these, in order.
-CRITICS = {"risk": RiskCritic, "terminal": TerminalDistanceCritic, "heading": HeadingCritic, "route": RouteCritic}
+CRITICS = {"risk": RiskCritic, "terminal": TerminalDistanceCritic, "heading": HeadingCritic, "route": RouteCritic,
+           "zones": ZoneCritic}
 
 
 @dataclass(frozen=True)
@@ -215,6 +249,7 @@ class CriticsSettings:
     terminal: TerminalCriticSettings = nested(TerminalCriticSettings, "terminal.")
     heading: HeadingCriticSettings = nested(HeadingCriticSettings, "heading.")
     route: RouteCriticSettings = nested(RouteCriticSettings, "route.")
+    zones: ZoneCriticSettings = nested(ZoneCriticSettings, "zones.")
 
     def validate(self) -> None:
         unknown = [n for n in self.critics if n not in CRITICS]

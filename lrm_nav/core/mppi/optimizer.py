@@ -120,7 +120,7 @@ class MPPIOptimizer:
         return v, w
 
     def score(self, v: np.ndarray, w: np.ndarray, state, costmap: FootprintCostMap, target, start_depth=-1.0,
-              start_hits=0, route=None, cost_to_go=None, goal=None):
+              start_hits=0, route=None, cost_to_go=None, goal=None, zones=None):
         """(costs (k,), collision (k,), data) of control sequences v, w (h, k) from ``state``: roll out,
         look the footprints up, decide which rollouts collide, then let every critic add its term.
         ``goal`` (x, y, tolerance): a rollout's running costs end at the step it comes within tolerance."""
@@ -134,7 +134,8 @@ class MPPIOptimizer:
             gx, gy, tolerance = (np.float32(g) for g in goal)
             within = (r.x - gx) ** 2 + (r.y - gy) ** 2 <= tolerance * tolerance
             arrived = np.logical_or.accumulate(within, axis=0)
-        data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go, arrived)
+        data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go, arrived, zones,
+                          (float(state[0]), float(state[1])))
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)
@@ -142,10 +143,11 @@ class MPPIOptimizer:
         return costs, collision, data
 
     def optimize(self, state, current, costmap: FootprintCostMap, target, route=None,
-                 cost_to_go=None, goal=None) -> MPPIResult:
+                 cost_to_go=None, goal=None, zones=None) -> MPPIResult:
         """One MPPI cycle from ``state`` (x, y, yaw) moving at ``current`` (v, w), towards ``target`` (x, y).
         ``route`` (a RouteField) and ``cost_to_go`` (a CostToGo) are what the route planner gave, for the
-        critics that read them; ``goal`` (x, y, tolerance), where a rollout's running costs end."""
+        critics that read them; ``goal`` (x, y, tolerance), where a rollout's running costs end; ``zones`` (a
+        zones.ZoneField) the chair's clearance on this map, for the zones critic."""
         s = self.settings
         v, w = self._sample(current)
         here, start_depth, start_hits = costmap.pose_state(*state)
@@ -153,7 +155,7 @@ class MPPIOptimizer:
             self.reset()
             return MPPIResult((0.0, 0.0), True, np.zeros((s.horizon, 3), np.float32), float("inf"), 0.0)
         costs, collision, data = self.score(v, w, state, costmap, target, start_depth, start_hits, route,
-                                            cost_to_go, goal)
+                                            cost_to_go, goal, zones)
         # A rollout whose cost is not a number (inputs beyond what float32 holds) is no better than a collision.
         free = ~collision & np.isfinite(costs)
         if not free.any():

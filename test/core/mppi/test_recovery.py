@@ -94,7 +94,8 @@ def test_a_chair_that_does_not_move_as_commanded_says_so():
     stalled = [d for d in decisions if d.state is State.STALLED]
     assert stalled, "no stall while the chair stood still"
     assert stalled[0].reason.startswith(f"stalled ({StallMonitor.NOT_MOVING}): recovery 1")
-    free = run(lambda t: corridor(), (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=20.0)[1]
+    # Free, it gets there (at the safety monitor's slowdown speed between the corridor's walls: 0.6 m off).
+    free = run(lambda t: corridor(), (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=45.0)[1]
     assert free[-1].state is State.REACHED and not any(d.state is State.STALLED for d in free)
 
 
@@ -204,17 +205,17 @@ def test_no_back_up_into_what_is_now_behind_the_chair():
     def scene(t, pose):
         if t < 2.0:
             return corridor()
-        if t < 5.0:
+        if t < 10.0:  # down the corridor at the slowdown speed (its walls are 0.6 m off), stopped short of the person
             return ahead
         if "both" not in late:
-            late["both"] = person_at(ahead, pose[0] - 0.95, 0.0)
+            late["both"] = person_at(ahead, pose[0] - 1.1, 0.0)
         return late["both"]
 
-    poses, decisions, _ = run(scene, (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=30)
+    poses, decisions, _ = run(scene, (6.0, 0.0), start=(-3.5, 0.0, 0.0), seconds=45)
     stalled = [d for d in decisions if d.state is State.STALLED]
     assert stalled and any("the way back is not clear" in d.reason for d in stalled)
     assert not any(d.command[0] < 0.0 for d in stalled)
-    assert not any(outline_hits_lethal(late["both"], p) for p in poses[60:])
+    assert not any(outline_hits_lethal(late["both"], p) for p in poses[110:])
 
 
 def test_a_goal_beside_a_risky_patch_is_reached_not_approached_for_ever():
