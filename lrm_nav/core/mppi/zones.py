@@ -54,14 +54,12 @@ class ZoneField:
                                      np.float32(math.sin(yaw)), self.offsets, self.radius, self.table, *self.frame))
 
 
-def allowed_speed(clearance, limits: ZoneLimits, decel: float, v_max: float):
-    """The speed the zones allow at ``clearance`` (m, scalar or array): ``slowdown_speed`` within
-    ``slowdown_distance``, and before it the speed from which braking at ``decel`` arrives at the band at
-    ``slowdown_speed``; 0 within ``stop_distance``."""
-    slow = limits.slowdown_speed
-    beyond = np.maximum(np.asarray(clearance, dtype=np.float64) - limits.slowdown_distance, 0.0)
-    cap = np.minimum(np.sqrt(slow * slow + 2.0 * decel * beyond), v_max)
-    return np.where(np.asarray(clearance) <= limits.stop_distance, 0.0, cap)
+def allowed_speed(clearance: float, limits: ZoneLimits, decel: float, v_max: float) -> float:
+    """The speed the zones allow at ``clearance`` (m): ``slowdown_speed`` within ``slowdown_distance``, and
+    before it the speed from which braking at ``decel`` arrives at the band at ``slowdown_speed``, at most
+    ``v_max``; 0 within ``stop_distance``. The critic's kernel reads the same rule (``_speed_cap``)."""
+    return min(float(_speed_cap(float(clearance), float(limits.slowdown_distance), float(limits.slowdown_speed),
+                                float(limits.stop_distance), float(decel))), v_max)
 
 
 def zone_excess(r, start, field: ZoneField, limits: ZoneLimits, decel: float, dt: float, running) -> np.ndarray:
@@ -89,7 +87,7 @@ def govern(command, pose, field: ZoneField | None, limits: ZoneLimits, decel: fl
     here = field.clearance(x, y, yaw)
     if here <= limits.stop_distance:
         return v, w, ""  # in the stop zone: the monitor decides, and lets the way out through
-    cap = max(float(allowed_speed(here, limits, decel, v_max)), limits.slowdown_speed)
+    cap = max(allowed_speed(here, limits, decel, v_max), limits.slowdown_speed)
     why = ""
     if v > cap:
         w, v = w * cap / v, cap
@@ -101,6 +99,15 @@ def govern(command, pose, field: ZoneField | None, limits: ZoneLimits, decel: fl
         v, w = v * share, w * share
         why = f"slowed to {v:.2f} m/s: would reach an obstacle within {limits.time_to_collision:.1f} s"
     return v, w, why
+
+
+@jit
+def _speed_cap(c, slowdown_distance, slowdown_speed, stop_distance, decel):
+    """allowed_speed's rule without the top speed, for one clearance ``c``."""
+    if c <= stop_distance:
+        return 0.0
+    beyond = max(c - slowdown_distance, 0.0)
+    return math.sqrt(slowdown_speed * slowdown_speed + 2.0 * decel * beyond)
 
 
 @jit
@@ -164,11 +171,7 @@ def _zone_excess(x, y, cos, sin, x_start, y_start, offsets, radius, table, x0, y
                 continue
             c = _pose_clearance(x[t, j], y[t, j], cos[t, j], sin[t, j], offsets, radius, table, x0, y0, inv,
                                 stride, max_u, max_v)
-            beyond = max(c - slowdown_distance, np.float32(0.0))
-            cap = math.sqrt(slowdown_speed * slowdown_speed + 2.0 * decel * beyond)
-            if c <= stop_distance:
-                cap = 0.0
-            excess = max(speed - cap, 0.0)
+            excess = max(speed - _speed_cap(c, slowdown_distance, slowdown_speed, stop_distance, decel), 0.0)
             # Carried on straight at this speed for ttc: the outline must touch nothing (three looks on the way).
             for m in range(1, 4):
                 ahead = speed * ttc * m / 3.0
