@@ -200,17 +200,21 @@ def bench_real_scores(repeats: int) -> None:
 
 
 def feed_cameras(cameras: int, transport: str = "raw") -> None:
-    """Publish 640x480 colour, depth and camera_info at 20 Hz per camera, with /odom, until killed: the
+    """Publish 640x480 colour, depth and camera_info at 20 Hz per camera, with /odom and the pose on /lrm/pose
+    (the layers' pose_topic), until killed: the
     camera drivers of ``bench_node_rate``, in a process of their own as a driver would be. ``transport``
     compressed: image_transport's compressed colour (JPEG) and compressedDepth, encoded once (the scene
     does not change), so the node's decoding is what the comparison with raw measures."""
     import rclpy
+    from geometry_msgs.msg import PoseWithCovarianceStamped
     from nav_msgs.msg import Odometry
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 
     from lrm_nav.io.camera_inputs import IMAGE_RELIABLE_QOS
+    from lrm_nav.core.camera import Pose3
     from lrm_nav.io.image_msg import camera_info_msg, compressed_depth_msg, compressed_msg, image_msg
+    from lrm_nav.io.pose_msg import located_pose_msg
 
     _, k, depth, _ = scene_frame()
     rclpy.init()
@@ -223,6 +227,8 @@ def feed_cameras(cameras: int, transport: str = "raw") -> None:
                  node.create_publisher(kind, f"/{ns}/{depth_topic}", IMAGE_RELIABLE_QOS),
                  node.create_publisher(CameraInfo, f"/{ns}/color/camera_info", IMAGE_RELIABLE_QOS)) for ns in names}
     odom_pub = node.create_publisher(Odometry, "/odom", qos_profile_sensor_data)
+    pose_pub = node.create_publisher(PoseWithCovarianceStamped, "/lrm/pose", qos_profile_sensor_data)
+    at_origin = Pose3(np.eye(3), np.zeros(3))
     rgb = camera_image()
     depth_mm = np.nan_to_num(depth * 1000.0).round().astype(np.uint16)
     if compressed:
@@ -248,6 +254,7 @@ def feed_cameras(cameras: int, transport: str = "raw") -> None:
         odom.header.stamp, odom.header.frame_id = stamp, "map"
         odom.pose.pose.orientation.w = 1.0
         odom_pub.publish(odom)
+        pose_pub.publish(located_pose_msg(stamp, "map", at_origin, 0.01, 1e-4))
         for color_pub, depth_pub, info_pub in pubs.values():
             info_pub.publish(camera_info_msg(k, "", stamp))
             color_pub.publish(color_of(stamp))
