@@ -127,8 +127,8 @@ fails when this file is out of date.
   exported to ONNX (input `(N, 3, H, W)` float32 RGB, output `(N, 150, h, w)` class scores in the ADE20K
   ids) with a JSON beside it of the same name: `id2label` ({"0": "wall", ...}, checked against the cost
   table), `input_size` [H, W], `image_mean`, `image_std` (the image is scaled to 0..1, then normalised).
-  `scripts/export_segformer` writes both for a SegFormer; test/data holds a trained DeepLabV3+
-  MobileNetV2 in this form.
+  `scripts/export_segformer` writes both for a SegFormer (int8 where it agrees with fp32 on real
+  photos); test/data holds a trained DeepLabV3+ MobileNetV2 in this form.
 - Safety: `mppi_controller` publishes `/cmd_vel_nav`; `safety_monitor` alone publishes `/cmd_vel`,
   clamped to the envelope, after its rules on raw depth, `/odom`, the localiser's pose covariance, the IMU
   and the latched `/lrm/estop` (cleared by

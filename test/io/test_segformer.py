@@ -18,11 +18,12 @@ TRT, CUDA, CPU = PROVIDERS
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    """A tiny random model, and its export (fp32 and int8) through scripts/export_segformer's code."""
+    """A tiny random model, and its export (fp32, int8 and the one chosen of them) through
+    scripts/export_segformer's code, the int8 copy checked on the repository's photos."""
     folder = tmp_path_factory.mktemp("model")
     tiny_segformer(folder / "hf", seed=3, input_size=64)
     done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
-                           str(folder / "model.onnx"), "--int8"], capture_output=True, text=True, timeout=300)
+                           str(folder / "model.onnx")], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     return folder, done.stdout
 
@@ -52,12 +53,12 @@ def test_a_random_model_gives_varied_valid_ids_that_depend_on_the_image(tmp_path
 
 def test_the_onnx_export_gives_torchs_classes_and_says_so(exported):
     folder, printed = exported
-    meta = json.loads((folder / "model.json").read_text())
+    meta = json.loads((folder / "model.fp32.json").read_text())
     assert meta["id2label"]["9"] == "grass" and meta["input_size"] == [64, 64] and meta["opset"] >= 17
     assert "classes agree on 100.000% of pixels" in printed
     assert "(dynamic int8): classes agree with fp32 on" in printed and (folder / "model.int8.onnx").is_file()
     torch_seg = SegformerSegmenter(folder / "hf", "cpu", "auto")
-    onnx_seg = SegformerSegmenter(folder / "model.onnx", "auto", "auto")
+    onnx_seg = SegformerSegmenter(folder / "model.fp32.onnx", "auto", "auto")
     assert onnx_seg.backend == "onnxruntime" and onnx_seg.runs_on == "ONNX Runtime on CPU"
     rng = np.random.default_rng(2)
     images = [rng.integers(0, 256, (120, 160, 3), dtype=np.uint8) for _ in range(3)]  # a batch of three
@@ -67,17 +68,52 @@ def test_the_onnx_export_gives_torchs_classes_and_says_so(exported):
     assert int8.segment(images[:1])[0].shape == (16, 16)
 
 
+def test_the_int8_copy_is_the_shipped_export_only_where_its_classes_agree_on_the_photos(exported, tmp_path):
+    from lrm_nav.tools.export_segformer import REPOSITORY_PHOTOS, agreement, classes, load_photos
+
+    folder, printed = exported
+    photos = load_photos(REPOSITORY_PHOTOS)
+    assert len(photos) >= 2
+    fp32 = SegformerSegmenter(folder / "model.fp32.onnx", "cpu", "auto")
+    int8 = SegformerSegmenter(folder / "model.int8.onnx", "cpu", "auto")
+    measured = agreement(classes(fp32, photos), classes(int8, photos))
+    meta = json.loads((folder / "model.json").read_text())
+    assert meta["int8_agreement_on_photos"] == pytest.approx(measured, abs=1e-9)
+    shipped = "model.int8.onnx" if measured >= 0.98 else "model.fp32.onnx"
+    assert meta["precision"] == ("int8" if measured >= 0.98 else "fp32")
+    assert (folder / "model.onnx").read_bytes() == (folder / shipped).read_bytes()
+    assert f"model.onnx is the {meta['precision']} export" in printed
+    # Asked for more agreement than int8 gives, the fp32 export is shipped, and the output says why.
+    above = min(1.0, measured + 1e-3)
+    if measured < 1.0:
+        done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
+                               str(tmp_path / "strict.onnx"), "--min-agreement", str(above)],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        strict = json.loads((tmp_path / "strict.json").read_text())
+        assert strict["precision"] == "fp32" and "int8 agrees with fp32 on only" in strict["chosen_because"]
+        assert (tmp_path / "strict.onnx").read_bytes() == (tmp_path / "strict.fp32.onnx").read_bytes()
+    # No photos to check on: fp32, and said so.
+    done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
+                           str(tmp_path / "blind.onnx"), "--min-agreement", "0", "--photos", str(tmp_path / "none")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads((tmp_path / "blind.json").read_text())["precision"] == "fp32"
+    assert "no photos in" in done.stdout
+
+
 def test_the_export_is_rewritten_and_the_stock_graph_is_there_on_request(exported, tmp_path):
     folder, printed = exported
     rewritten = "rewritten (decode head folded, feed-forwards channels first)"
     assert f"graph {rewritten}" in printed
     assert json.loads((folder / "model.json").read_text())["graph"] == rewritten
     done = subprocess.run([sys.executable, "-m", "lrm_nav.tools.export_segformer", str(folder / "hf"),
-                           str(tmp_path / "stock.onnx"), "--stock"], capture_output=True, text=True, timeout=300)
+                           str(tmp_path / "stock.onnx"), "--stock", "--fp32"], capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "graph stock)" in done.stdout and "classes agree on 100.000% of pixels" in done.stdout
     image = np.random.default_rng(4).integers(0, 256, (48, 64, 3), dtype=np.uint8)
-    ours = SegformerSegmenter(folder / "model.onnx", "cpu", "auto").logits([image])
+    ours = SegformerSegmenter(folder / "model.fp32.onnx", "cpu", "auto").logits([image])
     stock = SegformerSegmenter(tmp_path / "stock.onnx", "cpu", "auto").logits([image])
     np.testing.assert_allclose(ours, stock, atol=1e-5)
 
