@@ -34,8 +34,19 @@ class MissionResult:
         return self
 
 
+# A mission's goals before its last are via points (a doorstep on the way into a tent): passed once the
+# stack's pose is this near, the next goal sent at once (preempting the one passed), as Nav2's
+# NavigateThroughPoses drops a pose passed within its RemovePassedGoals radius (0.5 m by default). Only
+# the last goal is stopped at. Stopping at each one held the chair short of a doorstep a person stood
+# beside: the goal reachable only by brushing past them, the chair waited for the whole mission's time.
+VIA_POINT_RADIUS = 0.5  # m
+# The stack's pose is taken as current for this long after its newest message (s).
+POSE_FRESH = 1.0
+
+
 class MissionRunner:
-    """Sends each mission's goals on /goal_pose, the next once /lrm/mission/status says ``reached``.
+    """Sends each mission's goals (Nav2's navigate_to_pose, or /goal_pose), the next once the controller
+    says ``reached`` or, for every goal before the last, once the chair is within ``via_point_radius``.
 
     The chair's pose is the stack's (``pose_topic``). Where a simulation gives the truth (``/lrm/sim/truth``),
     a goal counts as reached only when the true chair is within ``goal_tolerance`` of it: the stack may
@@ -46,7 +57,7 @@ class MissionRunner:
     TRUTH_FRESH = 1.0
 
     def __init__(self, node, missions: dict, places: dict, world_frame: str, goal_tolerance: float | None = None,
-                 pose_topic: str | None = None):
+                 pose_topic: str | None = None, via_point_radius: float = VIA_POINT_RADIUS):
         from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
         from std_msgs.msg import String
 
@@ -61,6 +72,7 @@ class MissionRunner:
         self.places = places
         self.world_frame = world_frame
         self.goal_tolerance = float(goal_tolerance)
+        self.via_point_radius = float(via_point_radius)
         self.goal_pub = node.create_publisher(PoseStamped, "/goal_pose", 10)
         self.status: list[MissionStatus] = []  # heard since the current goal was sent, looked through, newest last
         self.pose = None  # (time, x, y, yaw): the stack's belief
@@ -142,16 +154,18 @@ class MissionRunner:
         result = MissionResult(name, MissionOutcome.STOPPED, "", start, start, goals=goals)
         for i, goal in enumerate(goals):
             label = f"mission {name}: goal {i + 1}/{len(goals)}"
-            ended = self._drive_to(goal, label, result, deadline, mission.get("timeout"), should_stop, on_progress)
+            via = i + 1 < len(goals)
+            ended = self._drive_to(goal, label, result, deadline, mission.get("timeout"), should_stop, on_progress,
+                                   via)
             if ended is not None:
                 return ended
             result.goals_reached += 1
         return result.end(MissionOutcome.REACHED, "all goals reached")
 
     def _drive_to(self, goal, label: str, result: MissionResult, deadline: float, timeout, should_stop,
-                  on_progress) -> MissionResult | None:
-        """Send ``goal`` until the controller has it and follow its status; None once reached, else the
-        ended ``result``."""
+                  on_progress, via: bool = False) -> MissionResult | None:
+        """Send ``goal`` until the controller has it and follow its status; None once reached (or, ``via``,
+        passed within ``via_point_radius`` by the stack's pose), else the ended ``result``."""
         gx, gy = goal
         self.status.clear()
         channel = self._channel(gx, gy)
@@ -177,6 +191,9 @@ class MissionRunner:
                 channel.cancel()
                 last = latest.reason if latest else "no status from the controller"
                 return result.end(MissionOutcome.TIMEOUT, f"timed out after {timeout} s (last status: {last})")
+            if via and (passed := self._passed(gx, gy, now)) is not None:
+                on_progress(f"{label}: passed {passed:.2f} m from it (a via point), on to the next")
+                return None  # not cancelled: the next goal preempts it, so the chair does not stop
             outcome = channel.outcome(latest, now)
             if outcome == "reached":
                 truth = self.true_pose()
@@ -189,6 +206,14 @@ class MissionRunner:
             if outcome is not None:
                 return result.end(MissionOutcome.ABORTED, f"aborted: {outcome}")
             time.sleep(0.05)
+
+    def _passed(self, gx: float, gy: float, now: float) -> float | None:
+        """How far the stack's pose (not the simulation's truth: the chair goes by what it believes) is from
+        (gx, gy), where it is fresh and within ``via_point_radius``; else None."""
+        if self.pose is None or now - self.pose[0] > POSE_FRESH:
+            return None
+        distance = math.hypot(gx - self.pose[1], gy - self.pose[2])
+        return distance if distance <= self.via_point_radius else None
 
     def _look_through(self, label: str, result: MissionResult, on_progress) -> MissionStatus | None:
         """Every recovery step in the statuses heard since the last look, said once (so no stop goes

@@ -85,7 +85,10 @@ fails when this file is out of date.
   and `number_of_recoveries`; the result succeeds when the goal is reached, or is aborted with the
   controller's reason as `error_msg` (`error_code` 9002, Nav2's later TF_ERROR, for a goal in another frame;
   9000, its UNKNOWN, otherwise); cancel stops the chair; a new goal, or one on `/goal_pose` (RViz's plain
-  goal tool), preempts the one under way. The bring-up's mission runner sends its goals this way.
+  goal tool), preempts the one under way. The bring-up's mission runner (and the console's) sends its goals
+  this way: a mission's goals before its last (a tent's doorstep) are via points, passed once the
+  stack's pose is within 0.5 m (Nav2's RemovePassedGoals radius) by sending the next goal, which preempts
+  it, so the chair does not stop there; only the last goal is stopped at (`goal_tolerance`).
 - Every layer and the fused map is a `nav_msgs/OccupancyGrid` in `world_frame`: 0..100 is risk (0 safe,
   100 lethal), -1 unknown (never observed). Live windows are `window_size` metres square at
   `resolution` (10.0 m at 0.30 m: 34 cells a side) centred on the chair, their origin snapped to a
