@@ -102,8 +102,9 @@ class SoakPlan:
                  "stalls": stall_count(result.recoveries), "recoveries": len(result.recoveries)}
         if self.recorder is not None and self.recorder.rows:
             row = self.recorder.rows.pop()  # the recorder's measures of this mission, not kept there
-            entry.update({key: row[key] for key in ("path_m", "min_clearance_m", "safety_stops", "pose_ate_m",
-                                                   "pose_max_m", *(kind.value for kind in Contact))})
+            entry.update({key: row[key] for key in ("path_m", "min_clearance_m", "safety_stops", "accel_p95",
+                                                   "jerk_p95", "pose_ate_m", "pose_max_m",
+                                                   *(kind.value for kind in Contact))})
         self.missions.append(entry)
         self.here = to if result.reached else None
 
@@ -292,12 +293,18 @@ def soak_markdown(report: dict, checked: dict, chaos: bool) -> str:
     missions = report["missions"]
     lines += ["", f"Missions: {len(missions)} run; " + ", ".join(f"{n} {k}" for k, n in sorted(checked["outcomes"].items()))
               + f"; {checked['unexplained_failures']} failed without a reason.", "",
-              "| # | from | to | outcome | time (s) | stalls | contacts (structure, chair into person, person into chair, drop-offs) "
-              "| reason |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| # | from | to | outcome | time (s) | stalls | protective stops | jerk p95 (m/s^3) "
+              "| contacts (structure, chair into person, person into chair, drop-offs) | reason |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for i, m in enumerate(missions, 1):
         contacts = ", ".join(str(m.get(kind.value, "-")) for kind in Contact)
-        lines.append(f"| {i} | {m['from']} | {m['to']} | {m['outcome']} | {m['time_s']} | {m['stalls']} | {contacts} | "
+        lines.append(f"| {i} | {m['from']} | {m['to']} | {m['outcome']} | {m['time_s']} | {m['stalls']} | "
+                     f"{m.get('safety_stops', '-')} | {_fmt(m.get('jerk_p95'), '.2f')} | {contacts} | "
                      f"{'' if m['outcome'] == 'reached' else m['reason']} |")
+    stops = [m["safety_stops"] for m in missions if m.get("safety_stops") is not None]
+    if stops:
+        lines += ["", f"Protective stops (the monitor's stop, drop, estop, stale, lost or tilt entered): {sum(stops)} in "
+                  f"{len(stops)} missions, {sum(stops) / len(stops):.1f} a mission."]
     c = report["contacts"]
     lines += ["", "Contacts: " + ", ".join(f"{kind.words} {c[kind.value]}" for kind in Contact) + ".",
               f"Disk: logs {report['disk_mb']['logs']:.1f} MB, recording {report['disk_mb']['recording']:.1f} MB.",
