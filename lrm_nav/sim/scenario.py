@@ -142,14 +142,21 @@ class Scenario:
 
     def ground(self, x: float, y: float):
         """(height m, dh/dx, dh/dy) of the ground at (x, y): the hills summed, less the drop-offs' depth."""
-        h = gx = gy = 0.0
-        for hill in self.hills:
-            a, b, c = hill.height_and_gradient(x, y)
-            h, gx, gy = h + a, gx + b, gy + c
-        for drop in self.drops:
-            if drop.contains(x, y):
-                h -= drop.depth
-        return h, gx, gy
+        return ground_at_point(self.hills, self.drops, x, y)
+
+
+def ground_at_point(hills, drops, x: float, y: float) -> tuple[float, float, float]:
+    """(height m, dh/dx, dh/dy) at one point, as floats: ``hills`` summed, less the depth of each of
+    ``drops`` it lies in (sheer-sided: a step down, no slope to tilt a chair by)."""
+    x, y = float(x), float(y)
+    h = gx = gy = 0.0
+    for hill in hills:
+        a, b, c = hill.height_and_gradient(x, y)
+        h, gx, gy = h + a, gx + b, gy + c
+    for drop in drops:
+        if drop.contains(x, y):
+            h -= drop.depth
+    return h, gx, gy
 
 
 def _shape(entry: dict, where: str):

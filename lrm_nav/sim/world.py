@@ -18,7 +18,7 @@ from lrm_nav.core.geometry import bilinear_at, inside_polygon, points_in_polygon
 from lrm_nav.sim.crowd import Person
 from lrm_nav.sim.layout import (PATCH_TYPES, SURFACE_ADE, SURFACE_NAMES, SURFACES, TENT_HEIGHT, WALL_THICKNESS,
                                 patch_counts, place_of, tents_of, walkway_polygons)
-from lrm_nav.sim.scenario import TERRAIN_TYPES, Drop, Hill, Patch, Scenario
+from lrm_nav.sim.scenario import TERRAIN_TYPES, Drop, Hill, Patch, Scenario, ground_at_point
 
 
 @dataclass
@@ -67,14 +67,7 @@ class World:
 
     def ground_at(self, x: float, y: float) -> tuple[float, float, float]:
         """(height, dh/dx, dh/dy) of the ground at one point, as floats (the same hills as ``ground``)."""
-        h = gx = gy = 0.0
-        for hill in self.hills:
-            a, b, c = hill.height_and_gradient(float(x), float(y))
-            h, gx, gy = h + a, gx + b, gy + c
-        for drop in self.drops:
-            if drop.contains(float(x), float(y)):
-                h -= drop.depth
-        return h, gx, gy
+        return ground_at_point(self.hills, self.drops, x, y)
 
     def height_grid(self):
         """(heights float32 (rows, cols), x0, y0, resolution): the ground on a 0.1 m grid reaching 12 m
