@@ -4,8 +4,10 @@ cold start (an empty NUMBA_CACHE_DIR: every kernel compiled inside the node's fi
 
 q500m_base (fake chair) and the localizer (dead reckoning) run as processes; this process publishes the
 fused map (open ground) around the chair's pose and a goal 8 m ahead; mppi_controller is asked for
-``--rate`` Hz. Printed: /cmd_vel_nav's rate in each half second after activation (the node's "active"
-line) and the first half second from which it stays within 10% of the asked rate. Target: within 2 s.
+``--rate`` Hz and started unconfigured (``autostart: false``), as a lifecycle manager starts it: configured,
+then, once DDS has matched its subscriptions with this process's publishers, activated. Printed: the
+first command's delay and /cmd_vel_nav's rate in each half second after the activate request, and the
+first half second from which it stays within 10% of the asked rate. Target: within 2 s.
 Run through scripts/bench_first_start (sets up .venv and the ROS environment).
 """
 
@@ -13,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import tempfile
 import time
 from pathlib import Path
@@ -22,7 +23,7 @@ import numpy as np
 
 BIN = 0.5  # s
 SECONDS = 6.0  # after activation
-ACTIVE = re.compile(r"\[(\d+\.\d+)\] \[mppi_controller\]: active")
+FIRST_WAIT = 120.0  # s: the longest wait for a first command
 
 
 def first_start(rate: float, cache_dir: str | None, scratch: Path) -> tuple[list, float]:
@@ -37,6 +38,7 @@ def first_start(rate: float, cache_dir: str | None, scratch: Path) -> tuple[list
     from lrm_nav.io.grid_msg import msg_from_grid
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
+    from lrm_nav.orchestration.lifecycle_manager import LifecycleManager
     from lrm_nav.orchestration.process import NodeProcess, wait_for
 
     harness = BackgroundNode("bench_first_start")
@@ -64,17 +66,24 @@ def first_start(rate: float, cache_dir: str | None, scratch: Path) -> tuple[list
     procs = [NodeProcess("q500m_base", params={"backend": "fake"}, log_path=scratch / "base.log"),
              NodeProcess("localizer", params={"registration": False, "initial_pose": [0.0, 0.0, 0.0]},
                          log_path=scratch / "localizer.log")]
-    controller = NodeProcess("mppi_controller", params={"rate": float(rate)}, env=env,
+    controller = NodeProcess("mppi_controller", params={"rate": float(rate), "autostart": False}, env=env,
                              log_path=scratch / "mppi_controller.log")
+    manager = LifecycleManager(harness, [controller], lambda text: None)
     try:
         for proc in procs:
             proc.start()
         wait_for(lambda: len(poses) > 3, 30.0)
         controller.start()
-        log = scratch / "mppi_controller.log"
-        wait_for(lambda: log.is_file() and ACTIVE.search(log.read_text()), 120.0)
-        activated = float(ACTIVE.search(log.read_text()).group(1))
-        time.sleep(SECONDS + 1.0)
+        if manager.bring_to("mppi_controller", "inactive") is not None:
+            raise RuntimeError(f"mppi_controller did not configure:\n{controller.log()}")
+        wait_for(lambda: fused.get_subscription_count() > 0 and goals.get_subscription_count() > 0, 30.0)
+        time.sleep(1.0)  # and its pose and odometry subscriptions matched with the localiser's and the base's
+        activated = time.time()
+        if not manager.transition("mppi_controller", "activate"):
+            raise RuntimeError(f"mppi_controller did not activate:\n{controller.log()}")
+        # The rate's bins, and the first command however late (a cold start compiles for tens of seconds).
+        wait_for(lambda: any(t >= activated for t in arrivals), FIRST_WAIT)
+        time.sleep(max(0.0, activated + SECONDS + 1.0 - time.time()))
     finally:
         controller.stop()
         for proc in procs:
@@ -109,11 +118,13 @@ def main(argv=None) -> int:
     for label, (rates, first) in runs.items():
         settled = at_rate_from(rates, args.rate)
         verdict = "never" if settled is None else f"from {settled:.1f} s"
-        print(f"  {label:30s} first command {first:6.2f} s after activation; at rate {verdict}   target <= 2 s "
+        said = f"{first:6.2f} s" if np.isfinite(first) else f"none in {FIRST_WAIT:.0f} s"
+        print(f"  {label:30s} first command {said} after activation; at rate {verdict}   target <= 2 s "
               f"({'met' if settled is not None and settled <= 2.0 else 'MISSED'})")
         print("    " + " ".join(f"{r:5.0f}" for r in rates))
     (warm_first, cold_first) = (runs[k][1] for k in runs)
-    print(f"  the cold start's first command came x{cold_first / max(warm_first, 1e-3):.0f} later")
+    if np.isfinite(cold_first) and np.isfinite(warm_first):
+        print(f"  the cold start's first command came x{cold_first / max(warm_first, 1e-3):.0f} later")
     return 0
 
 
