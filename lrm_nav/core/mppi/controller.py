@@ -308,8 +308,11 @@ class NavigationController:
             point, nearest = lookahead_point(route, pose[:2], lookahead)
             remaining = float(np.hypot(*np.diff(route[nearest:], axis=0).T).sum())
             target = (gx, gy) if remaining <= lookahead else (float(point[0]), float(point[1]))
+        # Rollouts count as arrived where the chair would count as there (reach_tolerance, the pose's sigma
+        # taken off): arrived at goal_tolerance, their terms went nil 0.3 m out, so nothing drew the chair
+        # nearer, and it stood 0.24-0.30 m off a goal it needed 0.15-0.2 m of, until the mission's time ran out.
         result = self.optimizer.optimize(pose, velocity, self.costmap, target, self.routes.field, cost_to_go,
-                                         (gx, gy, self.settings.goal_tolerance), self.zone_field)
+                                         (gx, gy, self.reach_tolerance()), self.zone_field)
         if result.blocked:
             return self._note(Decision((0.0, 0.0), State.BLOCKED, "every rollout collides or leaves the map: "
                                        "stopping", route=route, target=target), result.in_clearance, pose)

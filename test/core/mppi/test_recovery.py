@@ -273,3 +273,18 @@ def test_a_chair_boxed_in_a_doorway_eases_away_from_the_jamb_on_the_side_that_is
     recovery.steps = [Step.EASE, Step.REPLAN]
     assert recovery.command((0.0, 0.0, 0.0), 0.0, open_ground, path, None, 0.1, depth, hits) == (0.0, 0.0)
     assert recovery.done() and not recovery.skipped
+
+
+def test_a_goal_needing_more_than_goal_tolerance_because_of_the_pose_sigma_is_still_reached():
+    """The soak's doorstep and the crossing test: a localised pose of sigma 0.07 m shrinks the reach to
+    0.3 - 2 x 0.07 = 0.16 m. The rollouts counted as arrived at goal_tolerance (0.3 m), so none gained by
+    going nearer: from 0.15-0.29 m off the goal, three of these five starts stood 0.19-0.26 m off it for
+    the 30 s, the other two took 18 s. Each is reached within the reach now."""
+    for start in [(2.0, 0.29, 0.0), (2.0, 0.29, 1.57), (1.75, 0.15, 0.5), (2.25, 0.2, 0.0), (1.8, -0.22, -0.8)]:
+        ctrl = NavigationController(paper_settings())
+        ctrl.set_goal(2.0, 0.0)
+        ctrl.set_pose_sigma(0.07)
+        assert abs(ctrl.reach_tolerance() - 0.16) < 1e-9
+        poses, decisions = closed_loop(ctrl, lambda t, pose: world_grid(), start, 300)
+        assert decisions[-1].state is State.REACHED, (start, decisions[-1].reason, poses[-1])
+        assert np.hypot(poses[-1][0] - 2.0, poses[-1][1]) <= 0.16 + 0.01
