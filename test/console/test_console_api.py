@@ -16,6 +16,7 @@ from lrm_nav.console.dispatcher import DispatchSettings, Dispatcher
 from lrm_nav.console.main import choose_token
 from lrm_nav.console.site import Site
 from lrm_nav.console.store import ABORTED, ACTIVE, CANCELLED, QUEUED, REACHED, TransportStore
+from lrm_nav.orchestration.process import wait_for
 from lrm_nav.core.mission import MissionOutcome
 from lrm_nav.sim.world_files import load_layout
 
@@ -132,15 +133,6 @@ class ScriptedChair:
         return self.here
 
 
-def wait_for(condition, timeout=5.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return False
-
-
 def test_the_dispatcher_drives_each_transport_to_its_pickup_then_its_destination(store, site):
     chair = ScriptedChair(site)
     held = {"why": "emergency stop"}
@@ -151,11 +143,11 @@ def test_the_dispatcher_drives_each_transport_to_its_pickup_then_its_destination
         time.sleep(0.5)
         assert store.get(one.id).state == QUEUED and not chair.legs  # held: nothing starts under a stop
         held["why"] = ""
-        assert wait_for(lambda: store.get(one.id).state == REACHED)
+        assert wait_for(lambda: store.get(one.id).state == REACHED, 5.0)
         assert chair.legs == [["module_a_door", "module_a"], ["module_a_door", "module_d_door", "module_d"]]
         chair.outcome = (MissionOutcome.ABORTED, "the route is blocked")
         two = store.add("module_d", "discharge")
-        assert wait_for(lambda: store.get(two.id).state == ABORTED)
+        assert wait_for(lambda: store.get(two.id).state == ABORTED, 5.0)
         assert "the route is blocked" in store.get(two.id).reason
     finally:
         dispatcher.close()
@@ -167,12 +159,12 @@ def test_a_cancel_stops_the_leg_under_way_and_a_restart_goes_on_from_its_leg(sto
                             say=lambda _: None).start()
     try:
         one = store.add("triage", "module_b")
-        assert wait_for(lambda: len(chair.legs) == 1)
+        assert wait_for(lambda: len(chair.legs) == 1, 5.0)
         assert dispatcher.cancel(one.id)
-        assert wait_for(lambda: not dispatcher.current_goals)  # the leg's drive returned: the goal was cancelled
+        assert wait_for(lambda: not dispatcher.current_goals, 5.0)  # the leg's drive returned: the goal was cancelled
         assert store.get(one.id).state == CANCELLED
         two = store.add("triage", "module_c")
-        assert wait_for(lambda: len(chair.legs) == 2)
+        assert wait_for(lambda: len(chair.legs) == 2, 5.0)
     finally:
         dispatcher.close()  # as a console stopping mid-transport: it stays active
     assert store.get(two.id).state == ACTIVE
@@ -180,7 +172,7 @@ def test_a_cancel_stops_the_leg_under_way_and_a_restart_goes_on_from_its_leg(sto
     again = Dispatcher(store, site, chair.drive, chair.where, settings=DispatchSettings(board_s=0.0),
                        say=lambda _: None).start()
     try:
-        assert wait_for(lambda: store.get(two.id).state == REACHED)
+        assert wait_for(lambda: store.get(two.id).state == REACHED, 5.0)
         assert chair.legs[-1] == ["module_c_door", "module_c"]
     finally:
         again.close()
@@ -324,12 +316,12 @@ def test_an_emergency_stop_pauses_the_transport_and_the_reset_goes_on_with_it(st
                             settings=DispatchSettings(board_s=0.0), say=lambda _: None).start()
     try:
         one = store.add("triage", "module_b")
-        assert wait_for(lambda: len(chair.legs) == 1)
+        assert wait_for(lambda: len(chair.legs) == 1, 5.0)
         held["why"] = "emergency stop"  # mid-leg: the goal is cancelled, the transport waits
         time.sleep(1.0)
         assert store.get(one.id).state == ACTIVE and len(chair.legs) == 1
         held["why"] = ""
-        assert wait_for(lambda: store.get(one.id).state == REACHED)
+        assert wait_for(lambda: store.get(one.id).state == REACHED, 5.0)
         assert chair.legs == [["module_b_door", "module_b"], ["module_b_door", "module_b"]]  # driven again
     finally:
         dispatcher.close()
@@ -345,7 +337,7 @@ def test_nothing_starts_before_the_stack_is_heard(store, site):
         time.sleep(0.5)
         assert store.get(one.id).state == QUEUED and not chair.legs
         heard["yet"] = True
-        assert wait_for(lambda: store.get(one.id).state == REACHED)
+        assert wait_for(lambda: store.get(one.id).state == REACHED, 5.0)
     finally:
         dispatcher.close()
 

@@ -10,7 +10,8 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from std_msgs.msg import String
 
 from lrm_nav.core.mission import MissionOutcome, MissionState, MissionStatus
-from lrm_nav.orchestration.missions import POSE_FRESH, VIA_POINT_RADIUS, MissionRunner
+from lrm_nav.orchestration.missions import VIA_POINT_RADIUS, MissionRunner
+from lrm_nav.orchestration.process import wait_for
 
 
 class _Clock:
@@ -74,20 +75,11 @@ def start(goals, timeout=20.0):
     return node, runner, said, result, thread
 
 
-def wait_until(predicate, seconds=5.0):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
-
-
 def test_a_doorstep_on_the_way_is_passed_within_the_radius_and_the_next_goal_sent_at_once():
     doorstep, inside = (-10.0, -3.5), (-10.0, -7.0)
     node, _, said, result, thread = start([list(doorstep), list(inside)])
     try:
-        assert wait_until(lambda: node.goals.sent and node.goals.sent[-1] == doorstep)
+        assert wait_for(lambda: node.goals.sent and node.goals.sent[-1] == doorstep, 5.0)
         on_pose = node.callbacks["/lrm/pose"]
         # Outside the radius (the chair held 0.6 m short by a person beside the doorstep): still goal 1.
         on_pose(pose_at(doorstep[0] + VIA_POINT_RADIUS + 0.1, doorstep[1]))
@@ -95,7 +87,7 @@ def test_a_doorstep_on_the_way_is_passed_within_the_radius_and_the_next_goal_sen
         assert inside not in node.goals.sent
         # Within it, with no word from the controller: passed, and the tent's inside sent.
         on_pose(pose_at(doorstep[0] - 0.24, doorstep[1] - 0.2))
-        assert wait_until(lambda: node.goals.sent[-1] == inside), node.goals.sent
+        assert wait_for(lambda: node.goals.sent[-1] == inside, 5.0), node.goals.sent
         assert any("goal 1/2: passed 0.31 m from it (a via point)" in s for s in said), said
         # The last goal is not passed by nearness: only the controller's "reached" ends the mission.
         on_pose(pose_at(inside[0], inside[1] + 0.3))
@@ -111,8 +103,8 @@ def test_a_doorstep_on_the_way_is_passed_within_the_radius_and_the_next_goal_sen
 def test_a_stale_pose_does_not_pass_a_via_point():
     node, runner, said, result, thread = start([[0.0, 0.0], [0.0, -4.0]], timeout=2.0)
     try:
-        assert wait_until(lambda: node.goals.sent)
-        runner.pose = (time.monotonic() - 2.0 * POSE_FRESH, 0.0, 0.0, 0.0)  # on the via point, but old
+        assert wait_for(lambda: node.goals.sent, 5.0)
+        runner.pose = (time.monotonic() - 2.0 * MissionRunner.POSE_FRESH, 0.0, 0.0, 0.0)  # on the via point, but old
         thread.join(5.0)
         assert (0.0, -4.0) not in node.goals.sent
         assert result["r"].outcome is MissionOutcome.TIMEOUT
