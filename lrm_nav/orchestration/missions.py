@@ -40,8 +40,6 @@ class MissionResult:
 # the last goal is stopped at. Stopping at each one held the chair short of a doorstep a person stood
 # beside: the goal reachable only by brushing past them, the chair waited for the whole mission's time.
 VIA_POINT_RADIUS = 0.5  # m
-# The stack's pose is taken as current for this long after its newest message (s).
-POSE_FRESH = 1.0
 
 
 class MissionRunner:
@@ -53,8 +51,8 @@ class MissionRunner:
     believe it is there while its pose has drifted (``MissionOutcome.MISSED``). The driven path is the true
     one where it is known."""
 
-    # The truth is taken as current for this long after its newest message (s).
-    TRUTH_FRESH = 1.0
+    # The truth, and the stack's pose, are taken as current for this long after their newest message (s).
+    TRUTH_FRESH = POSE_FRESH = 1.0
 
     def __init__(self, node, missions: dict, places: dict, world_frame: str, goal_tolerance: float | None = None,
                  pose_topic: str | None = None, via_point_radius: float = VIA_POINT_RADIUS):
@@ -210,7 +208,7 @@ class MissionRunner:
     def _passed(self, gx: float, gy: float, now: float) -> float | None:
         """How far the stack's pose (not the simulation's truth: the chair goes by what it believes) is from
         (gx, gy), where it is fresh and within ``via_point_radius``; else None."""
-        if self.pose is None or now - self.pose[0] > POSE_FRESH:
+        if self.pose is None or now - self.pose[0] > self.POSE_FRESH:
             return None
         distance = math.hypot(gx - self.pose[1], gy - self.pose[2])
         return distance if distance <= self.via_point_radius else None
