@@ -33,7 +33,7 @@ mppi_controller:
     # seed: 0,  # seed of the noise
     # noise_bank: 16384,  # pre-drawn noise sequences (K random ones per cycle); 0 draws fresh noise every cycle
     # noise_refresh: 32,  # bank sequences redrawn per cycle (the bank turns over every noise_bank / noise_refresh cycles, 51 s at 10 Hz)
-    # critics: ["risk", "terminal", "heading", "route", "zones"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones
+    # critics: ["risk", "terminal", "heading", "route", "zones", "twirling"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones, twirling
     # risk.enabled: true,  # whether the critic adds its term
     # risk.power: 1,  # its cost is (weight * term) ** power
     # risk.weight: 1.0,  # w_risk: weight of sum_t mu over the footprint (1 in the paper)
@@ -50,6 +50,9 @@ mppi_controller:
     # zones.enabled: true,  # whether the critic adds its term
     # zones.power: 1,  # its cost is (weight * term) ** power
     # zones.weight: 10.0,  # [s/m] beyond the paper: weight of the speed above what the safety monitor's zones allow, summed over a rollout's steps
+    # twirling.enabled: true,  # whether the critic adds its term
+    # twirling.power: 1,  # its cost is (weight * term) ** power
+    # twirling.weight: 8.0,  # [s/rad] beyond the paper: weight of the mean |yaw rate| over a rollout (Nav2's TwirlingCritic): where nothing else tells rollouts apart, the chair does not spin in place
     # footprint: [1.1, 0.62],  # [m] the chair's outline [length, width] or [length, width, x_offset ahead of base_link]
     # footprint_padding: 0.05,  # [m] safety margin added all round the outline
     # goal_tolerance: 0.3,  # [m] the goal is reached within this distance

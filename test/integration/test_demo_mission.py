@@ -136,8 +136,10 @@ def test_a_person_crossing_the_chairs_path_is_let_by_and_the_mission_reached(tmp
     layout_file.write_text(yaml.safe_dump(layout))
     world = generate_world(1, 1.0, layout)
     files = write_world(world, tmp_path / "world")
+    # 48-83 s here on an idle machine (three runs); before the twirling critic 33-79 s and two of seven over
+    # 90 s, the chair turning on the spot after the person, up to 485 degrees one way (CI timed out at 90 s).
     (tmp_path / "missions.yaml").write_text(yaml.safe_dump({"missions": {"crossing": {
-        "start": "triage", "goals": [[-24.0, -4.0], [-22.0, -4.5]], "timeout": 90.0}}}))
+        "start": "triage", "goals": [[-24.0, -4.0], [-22.0, -4.5]], "timeout": 120.0}}}))
     spec = bringup_spec(world, files, "noisy_or", ["crossing"], 0.3, camera_size=(48, 36))
     spec["missions_file"] = str(tmp_path / "missions.yaml")
     next(n for n in spec["nodes"] if n["executable"] == "field_sim")["params"]["layout"] = str(layout_file)

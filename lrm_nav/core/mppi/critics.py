@@ -44,6 +44,8 @@ class CriticData:
     arrived: np.ndarray | None = None
     zones: object | None = None  # zones.ZoneField: the chair's clearance on this map (None: not known)
     start: tuple = (0.0, 0.0)  # (x, y) the rollouts start from
+    yaw_rate: np.ndarray | None = None  # (h, k) the sampled yaw rates (rad/s), for the twirling critic
+    start_yaw: float = 0.0  # the chair's heading the rollouts start from (rad)
     _near_goal: tuple | None = None
 
     def running(self) -> np.ndarray | float:
@@ -134,6 +136,13 @@ class RouteCriticSettings(_Critic):
 class ZoneCriticSettings(_Critic):
     weight: float = setting(10.0, "beyond the paper: weight of the speed above what the safety monitor's zones "
                                   "allow, summed over a rollout's steps", "s/m")
+
+
+@dataclass(frozen=True)
+class TwirlingCriticSettings(_Critic):
+    weight: float = setting(8.0, "beyond the paper: weight of the mean |yaw rate| over a rollout (Nav2's "
+                                 "TwirlingCritic): where nothing else tells rollouts apart, the chair does not "
+                                 "spin in place", "s/rad")
 
 
 class Critic:
@@ -234,9 +243,33 @@ class ZoneCritic(Critic):
                            data.running_mask())
 
 
+class TwirlingCritic(Critic):
+    """The mean |yaw rate| over the horizon (Nav2's TwirlingCritic, beyond the paper), counted up to the step
+    a rollout arrives and not at all for one that arrives (a turn that gets the chair to its goal is what the
+    goal asks for), in full while the chair faces within a quarter turn of the way it is to go, less
+    beyond, and nothing facing straight away from it (a goal behind the chair is reached by turning round,
+    as soon as without the critic) nor in the last metre. Beside a person who kept crossing its way, every rollout that went on cost about the same, and the
+    softmax mean drifted into turning after the gap the person left: the chair spun on the spot, once 454
+    degrees one way, where standing still facing the route was as safe."""
+
+    def term(self, data: CriticData) -> np.ndarray:
+        if data.yaw_rate is None:
+            return np.zeros(data.x.shape[1], dtype=np.float32)
+        turning = (np.abs(data.yaw_rate) * data.running()).sum(axis=0) / np.float32(data.yaw_rate.shape[0])
+        x0, y0 = (np.float32(c) for c in data.start)
+        yaw0 = np.float32(data.start_yaw)
+        if data.cost_to_go is None:
+            wanted, near = np.arctan2(np.float32(data.target[1]) - y0, np.float32(data.target[0]) - x0), 0.0
+        else:
+            wanted = data.cost_to_go.heading_at(np.array([x0]), np.array([y0]))[0]
+            near = data.near_goal()[1]
+        facing = min(1.0 + float(np.cos(wrap_angle(wanted - yaw0))), 1.0)
+        return turning * np.float32(facing) * (np.float32(1.0) - near) * data.ended()
+
+
 # The critics by name: the ``critics`` parameter picks from these, in order.
 CRITICS = {"risk": RiskCritic, "terminal": TerminalDistanceCritic, "heading": HeadingCritic, "route": RouteCritic,
-           "zones": ZoneCritic}
+           "zones": ZoneCritic, "twirling": TwirlingCritic}
 
 
 @dataclass(frozen=True)
@@ -250,6 +283,7 @@ class CriticsSettings:
     heading: HeadingCriticSettings = nested(HeadingCriticSettings, "heading.")
     route: RouteCriticSettings = nested(RouteCriticSettings, "route.")
     zones: ZoneCriticSettings = nested(ZoneCriticSettings, "zones.")
+    twirling: TwirlingCriticSettings = nested(TwirlingCriticSettings, "twirling.")
 
     def validate(self) -> None:
         unknown = [n for n in self.critics if n not in CRITICS]

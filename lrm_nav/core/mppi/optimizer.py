@@ -135,7 +135,7 @@ class MPPIOptimizer:
             within = (r.x - gx) ** 2 + (r.y - gy) ** 2 <= tolerance * tolerance
             arrived = np.logical_or.accumulate(within, axis=0)
         data = CriticData(r, costmap, target, footprint, collision, start_depth, route, cost_to_go, arrived, zones,
-                          (float(state[0]), float(state[1])))
+                          (float(state[0]), float(state[1])), w, float(state[2]))
         costs = np.zeros(v.shape[1], dtype=np.float32)
         for critic in self.critics:
             costs += critic.score(data)

@@ -7,7 +7,8 @@ import pytest
 from lrm_nav.core.grid import GridGeometry
 from lrm_nav.core.mppi.costmap import IN_CLEARANCE, FootprintCostMap
 from lrm_nav.core.mppi.critics import (CRITICS, INTRUSION_COST, CriticData, CriticsSettings, HeadingCritic,
-                                       RiskCritic, RouteCritic, TerminalDistanceCritic, clearance_escape)
+                                       RiskCritic, RouteCritic, TerminalDistanceCritic, TwirlingCritic,
+                                       clearance_escape)
 from lrm_nav.core.mppi.models import rollout
 from lrm_nav.core.mppi.optimizer import MPPIOptimizer, MPPISettings
 from lrm_nav.core.q500m import Footprint
@@ -17,9 +18,10 @@ H, K = 5, 3
 
 def batch(v=(0.5, 0.0, 0.5), w=(0.0, 0.0, 0.5), footprint=None, arrived=None, start_depth=-1.0, target=(2.0, 0.0)):
     """K rollouts of H steps of 0.1 s from the origin facing +x, each at its own (v, w)."""
-    r = rollout((0.0, 0.0, 0.0), np.tile(np.float32(v), (H, 1)), np.tile(np.float32(w), (H, 1)), 0.1)
+    yaw_rate = np.tile(np.float32(w), (H, 1))
+    r = rollout((0.0, 0.0, 0.0), np.tile(np.float32(v), (H, 1)), yaw_rate, 0.1)
     fp = np.zeros((H, K), np.float32) if footprint is None else np.asarray(footprint, np.float32)
-    return CriticData(r, None, target, fp, np.zeros(K, bool), start_depth, arrived=arrived)
+    return CriticData(r, None, target, fp, np.zeros(K, bool), start_depth, arrived=arrived, yaw_rate=yaw_rate)
 
 
 def settings(name, **values):
@@ -57,9 +59,24 @@ def test_route_is_nothing_without_a_route():
     assert np.all(RouteCritic(settings("route")).term(batch()) == 0.0)
 
 
+def test_twirling_is_the_mean_turn_rate_up_to_arrival_as_far_as_the_chair_faces_its_way():
+    critic = TwirlingCritic(settings("twirling"))
+    term = critic.term(batch(w=(0.0, -0.4, 0.5)))  # the target straight ahead
+    assert np.allclose(term, [0.0, 0.4, 0.5])  # either way round, the same per rad/s
+    # Up to a quarter turn off the way, in full; 120 degrees off, half of it; facing away (a goal behind): nothing.
+    assert np.allclose(critic.term(batch(w=(0.0, -0.4, 0.5), target=(1.0, 1.5))), [0.0, 0.4, 0.5])
+    assert np.allclose(critic.term(batch(w=(0.0, -0.4, 0.5), target=(-1.0, 3.0 ** 0.5))), [0.0, 0.2, 0.25],
+                       atol=1e-6)
+    assert np.allclose(critic.term(batch(w=(0.0, -0.4, 0.5), target=(-2.0, 0.0))), 0.0, atol=1e-6)
+    arrived = np.zeros((H, K), bool)
+    arrived[3:, 1] = True  # rollout 1 turns its way to the goal: what the goal asks for
+    assert np.allclose(critic.term(batch(w=(0.3, 0.3, 0.5), arrived=arrived)), [0.3, 0.0, 0.5])
+
+
 @pytest.mark.parametrize("name", sorted(CRITICS))
 def test_a_disabled_critic_adds_nothing_and_power_raises_its_weighted_term(name):
     data = batch(footprint=np.full((H, K), 0.4, np.float32), target=(1.0, 1.0))
+    assert name in ("route", "zones") or np.any(CRITICS[name](settings(name)).term(data) != 0.0)  # a term here
     on = CRITICS[name](settings(name, weight=2.0))
     off = CRITICS[name](settings(name, weight=2.0, enabled=False))
     squared = CRITICS[name](settings(name, weight=2.0, power=2))
