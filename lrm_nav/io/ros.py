@@ -119,6 +119,28 @@ def help_text(executable: str, settings_cls) -> str:
     return "\n".join(lines)
 
 
+def _note_interrupts() -> list:
+    """Record every SIGINT in the list returned, then let the handler before ours act (Python's raises
+    KeyboardInterrupt). Installed before rclpy.init: rclpy's own handler calls the one it finds."""
+    import signal
+    import threading
+
+    interrupted: list = []
+    if threading.current_thread() is not threading.main_thread():
+        return interrupted
+    previous = signal.getsignal(signal.SIGINT)
+
+    def on_interrupt(signum, frame):
+        interrupted.append(signum)
+        if callable(previous):
+            previous(signum, frame)
+        elif previous != signal.SIG_IGN:
+            raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, on_interrupt)
+    return interrupted
+
+
 def run_node(node_factory, args=None, settings_cls=None) -> int:
     """``main()`` of every executable: init, spin until Ctrl-C or shutdown, clean up; exit code 0/1.
 
@@ -134,6 +156,7 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
     if settings_cls is not None and ("--help" in own or "-h" in own):
         print(help_text(os.path.basename(argv[0]), settings_cls))
         return 0
+    interrupted = _note_interrupts()
     rclpy.init(args=args)
     node = None
     code = 0
@@ -150,10 +173,11 @@ def run_node(node_factory, args=None, settings_cls=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if rclpy.ok() and not interrupted:
             raise
-        # Ctrl-C landed while rclpy was taking a message: the take then fails on the context the signal
-        # handler has already shut down ("Unable to convert call argument"). That is the shutdown asked for.
+        # Ctrl-C landed while rclpy was taking a message: the take then fails ("Unable to convert call
+        # argument"), on the context the signal handler has shut down, or, the context not yet shut down,
+        # on the KeyboardInterrupt raised inside pybind11's conversion. That is the shutdown asked for.
     except _AlreadyReported:
         code = 1
     except (NodeStartupError, ParameterException) as err:

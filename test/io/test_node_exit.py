@@ -58,3 +58,33 @@ def test_a_clean_up_that_fails_is_one_line_and_the_exit_code_stands():
     assert proc.returncode == 0
     assert "Traceback" not in proc.stderr
     assert "clean-up cut short: RCLError: Could not publish transition" in proc.stderr
+
+
+# What CI's mppi_controller printed once as the bring-up stopped it: SIGINT arrived while rclpy's take
+# converted its arguments, the KeyboardInterrupt became pybind11's RuntimeError, and the context was not
+# shut down yet, so the node took it for a real failure and ended with a traceback.
+TAKE_INTERRUPTED = """
+import signal, sys
+import rclpy
+from rclpy.node import Node
+from lrm_nav.io.ros import run_node
+
+def spin(node):
+    try:
+        signal.raise_signal(signal.SIGINT)
+    except KeyboardInterrupt:
+        pass
+    raise RuntimeError("Unable to convert call argument '0' to Python object")
+
+rclpy.spin = spin
+sys.exit(run_node(lambda: Node("take_interrupted"), ["take_interrupted"]))
+"""
+
+TAKE_FAILED = TAKE_INTERRUPTED.replace("signal.raise_signal(signal.SIGINT)", "pass")
+
+
+def test_ctrl_c_during_a_take_is_the_shutdown_asked_for_and_a_take_failing_otherwise_is_not():
+    proc = subprocess.run([sys.executable, "-c", TAKE_INTERRUPTED], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-c", TAKE_FAILED], capture_output=True, text=True, timeout=30)
+    assert proc.returncode != 0 and "Unable to convert call argument" in proc.stderr
