@@ -18,7 +18,6 @@ import os
 import random
 import secrets
 import shutil
-import signal
 import socket
 import statistics
 import subprocess
@@ -31,6 +30,7 @@ import yaml
 
 from lrm_nav.demo.cli import bringup_spec
 from lrm_nav.io.config import load_stack
+from lrm_nav.orchestration.process import interrupt_popen
 from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import load_layout, write_world
 
@@ -139,14 +139,7 @@ def main() -> int:
             browser.close()
         history = call(f"{url}/api/transports?limit=1000")
     finally:
-        for proc in (console, stack):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in (console, stack):
-            try:
-                proc.wait(20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        interrupt_popen(console, stack, timeout=20.0)
     latencies = [x for s in samples for x in s["latencies"]]
     latencies.sort()
     p95 = latencies[int(0.95 * (len(latencies) - 1))] if latencies else float("nan")

@@ -274,7 +274,6 @@ def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport:
     """terrain_layer as a process on ``model`` (None: dynamic_layer), fed 640x480 colour and depth at 20 Hz
     per camera over DDS by a camera process, as image_transport ``transport``: the rate of its grid it
     reaches, and the frames it dropped (newest kept). Returns the rate."""
-    import signal
     import subprocess
     import sys
 
@@ -284,7 +283,7 @@ def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport:
     from lrm_nav.orchestration.dds import frame_publisher_env
     from lrm_nav.io.ros import LIVE_QOS
     from lrm_nav.io.spin import BackgroundNode
-    from lrm_nav.orchestration.process import NodeProcess, wait_for
+    from lrm_nav.orchestration.process import NodeProcess, interrupt_popen, wait_for
 
     harness = BackgroundNode("bench_layers_probe")
     node = harness.node
@@ -321,11 +320,7 @@ def bench_node_rate(model: Path | None, cameras: int, seconds: float, transport:
         probe_cpu = (time.process_time() - probe0) / seconds
     finally:
         proc.stop()
-        feeder.send_signal(signal.SIGINT)
-        try:
-            feeder.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
-            feeder.kill()
+        interrupt_popen(feeder, timeout=10.0)
         harness.close()
     rate = (n1 - n0) / seconds
     processed = d1.get("frames_processed", 0) - d0.get("frames_processed", 0)

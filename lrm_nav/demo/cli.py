@@ -127,12 +127,12 @@ def console(args) -> int:
     like any other; its history is <out>/console/console.sqlite, kept from one run to the next."""
     import os
     import secrets
-    import signal
     import subprocess
     import sys
 
     from lrm_nav.console.main import TOKEN_ENV
     from lrm_nav.orchestration.bringup import run
+    from lrm_nav.orchestration.process import interrupt_popen
 
     args.missions = []
     out, world, spec_path, site = prepare(args, "console")
@@ -145,12 +145,7 @@ def console(args) -> int:
     try:
         code, _ = run(spec_path, log_dir=out / "logs", quiet=args.quiet)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=15.0)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        interrupt_popen(proc, timeout=15.0)
     return code
 
 

@@ -152,6 +152,21 @@ def _param_text(value) -> str:
     return str(value)
 
 
+def interrupt_popen(*procs: subprocess.Popen, timeout: float = 20.0) -> None:
+    """Stop plain ``subprocess.Popen`` children (a console, a whole bring-up): SIGINT to every one still
+    running first, so that they shut down side by side, then wait for each and SIGKILL one that has not
+    ended after ``timeout`` s."""
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+    for proc in procs:
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 def wait_for(predicate, timeout: float, interval: float = 0.02) -> bool:
     """Poll ``predicate`` until it is true or ``timeout`` seconds pass; returns its last value."""
     deadline = time.monotonic() + timeout

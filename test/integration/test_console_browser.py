@@ -13,12 +13,12 @@ import sys
 import time
 import urllib.request
 import json
-from pathlib import Path
 
 import pytest
 import yaml
 
 from lrm_nav.demo.cli import bringup_spec
+from lrm_nav.orchestration.process import interrupt_popen
 from lrm_nav.sim.world import generate_world
 from lrm_nav.sim.world_files import load_layout, write_world
 
@@ -152,14 +152,7 @@ def test_a_nurse_asks_for_a_transport_stops_the_chair_and_resets_it_in_a_browser
             assert "lrm_console" not in names, (topic, names)
         assert "lrm_console" in {info.node_name for info in ros.node.get_publishers_info_by_topic("/lrm/estop")}
     finally:
-        for proc in (console, stack):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in (console, stack):
-            try:
-                proc.wait(20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        interrupt_popen(console, stack, timeout=20.0)
         for log in sorted(tmp_path.glob("console-*.log")) + [tmp_path / "bringup.log"]:
             print(f"---- {log.name} ----\n{log.read_text()[-3000:]}")
 
