@@ -33,7 +33,7 @@ mppi_controller:
     # seed: 0,  # seed of the noise
     # noise_bank: 16384,  # pre-drawn noise sequences (K random ones per cycle); 0 draws fresh noise every cycle
     # noise_refresh: 32,  # bank sequences redrawn per cycle (the bank turns over every noise_bank / noise_refresh cycles, 51 s at 10 Hz)
-    # critics: ["risk", "terminal", "heading", "route", "zones", "twirling"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones, twirling
+    # critics: ["risk", "terminal", "heading", "route", "zones"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones, twirling
     # risk.enabled: true,  # whether the critic adds its term
     # risk.power: 1,  # its cost is (weight * term) ** power
     # risk.weight: 1.0,  # w_risk: weight of sum_t mu over the footprint (1 in the paper)

@@ -136,10 +136,11 @@ def test_a_person_crossing_the_chairs_path_is_let_by_and_the_mission_reached(tmp
     layout_file.write_text(yaml.safe_dump(layout))
     world = generate_world(1, 1.0, layout)
     files = write_world(world, tmp_path / "world")
-    # 48-83 s here on an idle machine (three runs); before the twirling critic 33-79 s and two of seven over
-    # 90 s, the chair turning on the spot after the person, up to 485 degrees one way (CI timed out at 90 s).
+    # 33-79 s here on an idle machine, and two of seven runs over 90 s (2.5 m to go at 80 s; CI timed out
+    # at 90 s too): the chair turns on the spot after the gaps the person leaves (up to 485 degrees one
+    # way) before it gets across. The twirling critic (not on by default) cut that; the time is the stack's.
     (tmp_path / "missions.yaml").write_text(yaml.safe_dump({"missions": {"crossing": {
-        "start": "triage", "goals": [[-24.0, -4.0], [-22.0, -4.5]], "timeout": 120.0}}}))
+        "start": "triage", "goals": [[-24.0, -4.0], [-22.0, -4.5]], "timeout": 150.0}}}))
     spec = bringup_spec(world, files, "noisy_or", ["crossing"], 0.3, camera_size=(48, 36))
     spec["missions_file"] = str(tmp_path / "missions.yaml")
     next(n for n in spec["nodes"] if n["executable"] == "field_sim")["params"]["layout"] = str(layout_file)

@@ -250,7 +250,8 @@ class TwirlingCritic(Critic):
     beyond, and nothing facing straight away from it (a goal behind the chair is reached by turning round,
     as soon as without the critic) nor in the last metre. Beside a person who kept crossing its way, every rollout that went on cost about the same, and the
     softmax mean drifted into turning after the gap the person left: the chair spun on the spot, once 454
-    degrees one way, where standing still facing the route was as safe."""
+    degrees one way, where standing still facing the route was as safe. Not in the default ``critics``
+    (CriticsSettings says why)."""
 
     def term(self, data: CriticData) -> np.ndarray:
         if data.yaw_rate is None:
@@ -276,8 +277,11 @@ CRITICS = {"risk": RiskCritic, "terminal": TerminalDistanceCritic, "heading": He
 class CriticsSettings:
     """Which critics score the rollouts, and each one's own settings (``<name>.weight`` ...)."""
 
-    critics: tuple[str, ...] = setting(tuple(CRITICS), "the critics that score rollouts, by name: "
-                                                        + ", ".join(CRITICS))
+    # Twirling is there to be asked for, not on: in the paired study (Noisy-OR, 75 trials, weight 8) it
+    # reached 71 where the same trials without it reached 74 (a chair slower to turn stalls by edges and
+    # people), though it stopped the spinning beside a person who kept crossing the chair's way.
+    critics: tuple[str, ...] = setting(tuple(n for n in CRITICS if n != "twirling"),
+                                       "the critics that score rollouts, by name: " + ", ".join(CRITICS))
     risk: RiskCriticSettings = nested(RiskCriticSettings, "risk.")
     terminal: TerminalCriticSettings = nested(TerminalCriticSettings, "terminal.")
     heading: HeadingCriticSettings = nested(HeadingCriticSettings, "heading.")

@@ -37,7 +37,11 @@ def turning(poses) -> tuple[float, float]:
     return math.degrees(np.abs(steps).sum()), math.degrees(longest)
 
 
+WITH_TWIRLING = ["risk", "terminal", "heading", "route", "zones", "twirling"]
+
+
 def cross(phase: float, **overrides):
+    overrides = {"critics": WITH_TWIRLING, **overrides}
     settings = load_settings(MPPIControllerSettings, "mppi_controller", overrides=overrides).controller
     ctrl = NavigationController(settings)
     ctrl.set_goal(0.0, -4.0)
@@ -51,8 +55,8 @@ def cross(phase: float, **overrides):
     return poses, decisions, driven_in
 
 
-def test_a_person_pacing_across_the_way_is_waited_for_and_passed_with_less_turning_on_the_spot():
-    """Five crossings, the person met at five points of their walk. Without the twirling critic (weight 0):
+def test_with_the_twirling_critic_a_person_pacing_across_the_way_is_passed_with_less_turning_on_the_spot():
+    """Five crossings, the person met at five points of their walk. Without the twirling critic (the default):
     one never got past in 60 s (1330 degrees one way round: the route round the person moved with them, and
     the chair turned after it), the others took 19-56 s, and the five turned 4306 degrees in all. With it:
     21-56 s, 3006 degrees in all; still up to 476 degrees one way in one crossing (this person never gives
