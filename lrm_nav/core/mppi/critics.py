@@ -246,12 +246,12 @@ class ZoneCritic(Critic):
 class TwirlingCritic(Critic):
     """The mean |yaw rate| over the horizon (Nav2's TwirlingCritic, beyond the paper), counted up to the step
     a rollout arrives and not at all for one that arrives (a turn that gets the chair to its goal is what the
-    goal asks for), in full while the chair faces within a quarter turn of the way it is to go, less
-    beyond, and nothing facing straight away from it (a goal behind the chair is reached by turning round,
-    as soon as without the critic) nor in the last metre. Beside a person who kept crossing its way, every rollout that went on cost about the same, and the
-    softmax mean drifted into turning after the gap the person left: the chair spun on the spot, once 454
-    degrees one way, where standing still facing the route was as safe. Not in the default ``critics``
-    (CriticsSettings says why)."""
+    goal asks for), in full while the chair faces within a quarter turn of the way it is to go, less beyond,
+    and nothing facing straight away from it (a goal behind the chair is reached by turning round, as soon
+    as without the critic) nor in the last metre. Beside a person who kept crossing its way, every rollout
+    that went on cost about the same, and the softmax mean drifted into turning after the gap the person
+    left: the chair spun on the spot, once 454 degrees one way, where standing still facing the route was as
+    safe. Not in the default ``critics`` (CriticsSettings says why)."""
 
     def term(self, data: CriticData) -> np.ndarray:
         if data.yaw_rate is None:

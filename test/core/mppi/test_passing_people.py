@@ -51,7 +51,8 @@ def cross(phase: float, **overrides):
     # their way: they do not give way in this world, the simulation's walkers do).
     dt = settings.mppi.dt
     driven_in = [i for i in range(len(poses) - 1)
-                 if outline_hits_lethal(mu := scene(i * dt, poses[i]), poses[i + 1]) and not outline_hits_lethal(mu, poses[i])]
+                 if outline_hits_lethal(mu := scene(i * dt, poses[i]), poses[i + 1])
+                 and not outline_hits_lethal(mu, poses[i])]
     return poses, decisions, driven_in
 
 
