@@ -12,7 +12,7 @@ import time
 
 from lrm_nav.core.geometry import yaw_from_quaternion
 from lrm_nav.core.mission import MissionOutcome
-from lrm_nav.core.safety import PROTECTIVE
+from lrm_nav.core.safety import ProtectiveStops
 
 # The safety monitor's states in a nurse's words (the monitor's own reason follows them).
 SAFETY_WORDS = {
@@ -92,6 +92,7 @@ class StackLink:
         self.contacts = None  # the simulation's contact counts by kind, where there is one
         self.estop_at = -math.inf  # when this console last pressed stop (monotonic)
         self.on_protective_stop = None  # called once per protective stop begun
+        self._stops = ProtectiveStops(keep_spans=False)
         self.on_contacts = None  # called with the number of new contacts
         places = {name: site.point(name) for name in site.places}
         places.update({f"{t.name}_door": site.point(f"{t.name}_door") for t in site.tents})
@@ -156,10 +157,10 @@ class StackLink:
             self.node.get_logger().warning("/lrm/safety/state is not a JSON object: ignored",
                                            throttle_duration_sec=10.0)
             return
-        before = self.safety.get("state") if self.safety else None
         with self._lock:
             self.safety, self.safety_at = status, time.monotonic()
-        if status.get("state") in PROTECTIVE and before not in PROTECTIVE and self.on_protective_stop:
+        # Counted as the study and the demo count them: the command zeroed, not a motion away let through.
+        if self._stops.update_status(self.safety_at, status) and self.on_protective_stop:
             self.on_protective_stop()
 
     def _on_mission(self, msg) -> None:

@@ -284,14 +284,37 @@ def _easing_gain(accel: float, step: float) -> float:
     return m * accel - step * m * (m + 1) / 2.0
 
 
-def ride_comfort(speeds: np.ndarray, dt: float) -> dict:
+# How long before a protective stop begins and after it ends the ride counts as the stop's (s): the speed's
+# second difference spans two samples either side, and the odometry lags the monitor's state by a cycle.
+STOP_MARGIN_S = 0.5
+
+
+def ride_comfort(speeds: np.ndarray, dt: float, stops=None, t0: float = 0.0) -> dict:
     """Peak and 95th-percentile forward acceleration (m/s^2) and jerk (m/s^3), as magnitudes, of the chair's
-    forward ``speeds`` sampled every ``dt`` s (the body's own speed, so a bump or a wall shows as well
-    as the command gate's profile)."""
+    forward ``speeds`` sampled every ``dt`` s from ``t0`` (the body's own speed, so a bump or a wall shows
+    as well as the command gate's profile). With ``stops``, the (begin, end) times of the monitor's
+    protective stops, also ``jerk_p95_away``: the jerk p95 of the ride away from them (no sample within
+    STOP_MARGIN_S of one; None when no part of the ride is), the ride issue's gate on what the planner
+    alone gives the patient."""
+    speeds = np.asarray(speeds, dtype=np.float64)
     accel = np.abs(np.diff(speeds)) / dt
     jerk = np.abs(np.diff(np.diff(speeds))) / (dt * dt)
     out = {}
     for name, values in (("accel", accel), ("jerk", jerk)):
         out[f"{name}_peak"] = round(float(values.max()), 3) if values.size else 0.0
         out[f"{name}_p95"] = round(float(np.percentile(values, 95)), 3) if values.size else 0.0
+    if stops is not None:
+        near = near_stops(t0 + dt * np.arange(speeds.size), stops)
+        # A jerk sample is the second difference of three speeds: away when none of them is near a stop.
+        away = jerk[~(near[:-2] | near[1:-1] | near[2:])] if jerk.size else jerk
+        out["jerk_p95_away"] = round(float(np.percentile(away, 95)), 3) if away.size else None
     return out
+
+
+def near_stops(times: np.ndarray, stops, margin: float = STOP_MARGIN_S) -> np.ndarray:
+    """Which of ``times`` lie within ``margin`` s of a (begin, end) span of ``stops``."""
+    spans = np.asarray(list(stops), dtype=np.float64).reshape(-1, 2)
+    if not spans.size:
+        return np.zeros(np.shape(times), dtype=bool)
+    t = np.asarray(times, dtype=np.float64)[:, None]
+    return ((t >= spans[:, 0] - margin) & (t <= spans[:, 1] + margin)).any(axis=1)

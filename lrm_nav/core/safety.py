@@ -164,6 +164,45 @@ class SafetyVerdict:
                 "reason": self.reason, "protective": self.protective}
 
 
+class ProtectiveStops:
+    """The protective stops begun in a stream of the monitor's verdicts (``SafetyVerdict.protective``, or
+    ``protective`` in ``/lrm/safety/state``), counted as the study, the demo, the soak and the console count
+    them, with when each was under way (for the ride's jerk away from them)."""
+
+    # A stop begun slower than this (m/s, rad/s) is braked from rest: nothing the patient feels.
+    STILL = 0.05
+
+    def __init__(self, keep_spans: bool = True):
+        self.count = 0
+        self.braked = 0  # of them, begun with the chair moving (a speed given, faster than STILL)
+        self.keep_spans = keep_spans  # False where only the count is wanted (a console that runs for weeks)
+        self._spans: list = []
+        self._since = None  # when the stop under way began
+
+    def update(self, t: float, protective: bool, speed: tuple = (0.0, 0.0)) -> bool:
+        """The monitor's verdict at ``t`` with the chair's (forward, yaw) ``speed``; True when it begins a
+        protective stop."""
+        if protective and self._since is None:
+            self._since = t
+            self.count += 1
+            self.braked += int(max(abs(speed[0]), abs(speed[1])) > self.STILL)
+            return True
+        if not protective and self._since is not None:
+            if self.keep_spans:
+                self._spans.append((self._since, t))
+            self._since = None
+        return False
+
+    def update_status(self, t: float, status: dict, speed: tuple = (0.0, 0.0)) -> bool:
+        """As ``update``, from a ``/lrm/safety/state`` object (its ``protective``; by its state where a
+        monitor does not say)."""
+        return self.update(t, bool(status.get("protective", status.get("state") in PROTECTIVE)), speed)
+
+    def spans(self, now: float) -> list:
+        """(begin, end) of every stop so far, one still under way ending at ``now``."""
+        return self._spans + ([(self._since, now)] if self._since is not None else [])
+
+
 @dataclass
 class _Scan:
     """One camera's newest obstacle points on base_link as it stood when the frame was taken."""

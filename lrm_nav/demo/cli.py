@@ -153,15 +153,19 @@ def write_summary(out: Path, rows: list, outages: list, args) -> str:
     """summary.md: a row per mission (reached, time, path, clearance, risk, contacts by kind, stalls, safety
     stops, ride comfort), each recovery step, and the outages; returns its table."""
     header = ("| mission | reached | time (s) | path (m) | min clearance (m) | peak fused risk | collisions "
-              "| of them: structure, chair into person, person into chair, drop-offs | stalls | safety stops "
-              "| accel peak, p95 (m/s^2) | jerk peak, p95 (m/s^3) | pose ATE RMSE, worst, RPE (m) |")
+              "| of them: structure, chair into person, person into chair, drop-offs | stalls "
+              "| protective stops (of them braked from motion) "
+              "| accel peak, p95 (m/s^2) | jerk peak, p95, p95 away from stops (m/s^3) "
+              "| pose ATE RMSE, worst, RPE (m) |")
     lines = [header, "|" + " --- |" * 13]
     for r in rows:
         lines.append(f"| {r['mission']} | {'yes' if r['reached'] else 'no: ' + r['reason']} | {r['time_s']} | "
                      f"{r['path_m']} | {r['min_clearance_m']} | {r['peak_fused_risk']} | {r['collisions']} | "
                      f"{', '.join(str(r[kind.value]) for kind in Contact)} | "
-                     f"{r['stalls']} | {r['safety_stops']} | {r['accel_peak']}, {r['accel_p95']} | "
-                     f"{r['jerk_peak']}, {r['jerk_p95']} | {r['pose_ate_m']}, {r['pose_max_m']}, {r['pose_rpe_m']} |")
+                     f"{r['stalls']} | {r['safety_stops']} ({_or_dash(r.get('stops_braked'))}) | "
+                     f"{r['accel_peak']}, {r['accel_p95']} | "
+                     f"{r['jerk_peak']}, {r['jerk_p95']}, {_or_dash(r.get('jerk_p95_away'))} | "
+                     f"{r['pose_ate_m']}, {r['pose_max_m']}, {r['pose_rpe_m']} |")
     steps = [f"- {r['mission']}: {step}" for r in rows for step in r["recoveries"]]
     if steps:
         lines += ["", "Recovery steps (the controller's status while stalled):", "", *steps]
@@ -173,6 +177,10 @@ def write_summary(out: Path, rows: list, outages: list, args) -> str:
     (out / "summary.md").write_text(f"# Demo: seed {args.seed}, rho {args.rho}, {args.method}, pose {args.pose}"
                                     f"{' (chaos)' if args.chaos else ''}\n\n{table}\n")
     return table
+
+
+def _or_dash(value) -> str:
+    return "-" if value is None else str(value)
 
 
 def recorded_cameras() -> tuple:
@@ -218,7 +226,18 @@ def main(argv=None) -> int:
                         help="the console's address (default 127.0.0.1; on another the token the demo prints, or "
                              "LRM_CONSOLE_TOKEN, guards it)")
     parser.add_argument("--console-port", type=int, default=8080)
+    parser.add_argument("--seeds", metavar="SEEDS",
+                        help="the demo on every field hospital seed of SEEDS (1-10, or 1,3,5) at every --rhos, "
+                             "each run its own process, one after another; the table and the targets in "
+                             "<out>/seeds/seeds.md")
+    parser.add_argument("--rhos", type=float, nargs="+", default=[1.0, 2.0], help="the densities of --seeds")
     args = parser.parse_args(argv)
+    if args.seeds:
+        from lrm_nav.demo.seeds import run_seeds
+
+        passed = ["--method", args.method, "--pose", args.pose, "--missions", *args.missions,
+                  "--record-limit-mb", str(args.record_limit_mb), "--record-cameras", args.record_cameras]
+        return run_seeds(args, passed + (["--chaos"] if args.chaos else []))
     if args.console:
         return console(args)
     if args.soak is not None:

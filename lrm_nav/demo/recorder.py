@@ -15,7 +15,7 @@ import numpy as np
 
 from lrm_nav.core.grid import GridGeometry, resample
 from lrm_nav.core.mission import stall_count
-from lrm_nav.core.safety import PROTECTIVE
+from lrm_nav.core.safety import ProtectiveStops
 from lrm_nav.sim.chair import Contact
 
 LAYERS = ("slope", "terrain", "static", "dynamic", "fused")
@@ -24,22 +24,22 @@ CAMERA_EVERY = 5  # raw: one camera frame in five goes into the bag (1 Hz of fie
 # frames at 1 / CAMERA_EVERY of the rate (a fifth of the disk of raw at full rate, not replayable as live).
 CAMERA_RECORDINGS = ("compressed", "reduced")
 UNKNOWN_COLOUR = "#c9d3e6"  # a pale blue
-# The safety monitor's states that stop the chair (INTERFACES.md, "Safety").
-STOPPING = (*PROTECTIVE, "tilt")
 # Ride comfort is measured on the chair's speed at the study's control period.
 COMFORT_DT = 0.1  # s
+MAX_STOPS_LOGGED = 100  # a mission's protective stops listed in summary.json (all are counted)
 MAX_SPEED_SAMPLES = 200_000  # over an hour of /odom at 50 Hz: a bound, not a limit a mission meets
 
 
-def comfort_of(samples) -> dict:
-    """Ride comfort (core.q500m.ride_comfort) of (t, forward speed) samples, resampled every COMFORT_DT s."""
+def comfort_of(samples, stops=()) -> dict:
+    """Ride comfort (core.q500m.ride_comfort) of (t, forward speed) samples, resampled every COMFORT_DT s,
+    with the jerk away from the protective ``stops`` ((begin, end) times on the samples' clock)."""
     from lrm_nav.core.q500m import ride_comfort
 
     if len(samples) < 3:
-        return ride_comfort(np.zeros(1), COMFORT_DT)
+        return ride_comfort(np.zeros(1), COMFORT_DT, stops)
     t, v = np.array(samples).T
     grid = np.arange(t[0], t[-1], COMFORT_DT)
-    return ride_comfort(np.interp(grid, t, v), COMFORT_DT)
+    return ride_comfort(np.interp(grid, t, v), COMFORT_DT, stops, t0=float(t[0]))
 
 
 def pose_errors(compared) -> dict:
@@ -124,8 +124,10 @@ class MissionRecorder:
         self.pose = None
         self.fused_at_chair = 0.0
         self.speeds: list = []  # (t, forward speed) from /odom during the mission
-        self.safety_stops = 0  # times the safety monitor went to a stopping state during the mission
-        self._safety_state = "clear"
+        self.stops = ProtectiveStops()  # the safety monitor's protective stops during the mission
+        self.stop_log: list = []  # each stop begun: when (s into the mission), the chair's speed, the reason
+        self._begun = 0.0
+        self._velocity = (0.0, 0.0)  # the chair's newest (forward, yaw rate) from /odom
         self.rows: list = []
         self.images: list = []
         self.pictures = pictures
@@ -162,16 +164,26 @@ class MissionRecorder:
         self.pose = (msg.pose.position.x, msg.pose.position.y)  # where the chair truly is, for its fused risk
 
     def _on_odom(self, msg) -> None:
+        self._velocity = (float(msg.twist.twist.linear.x), float(msg.twist.twist.angular.z))
         if len(self.speeds) < MAX_SPEED_SAMPLES:
-            self.speeds.append((self._clock.now().nanoseconds * 1e-9, msg.twist.twist.linear.x))
+            self.speeds.append((self._now(), msg.twist.twist.linear.x))
 
     def _on_safety(self, msg) -> None:
         import json
 
-        state = json.loads(msg.data).get("state", "clear")
-        if state in STOPPING and self._safety_state not in STOPPING:
-            self.safety_stops += 1
-        self._safety_state = state
+        try:
+            status = json.loads(msg.data)
+        except ValueError:
+            return
+        if isinstance(status, dict):  # anything else is not the monitor's: nothing to count
+            now = self._now()
+            if self.stops.update_status(now, status, self._velocity) and len(self.stop_log) < MAX_STOPS_LOGGED:
+                self.stop_log.append({"t_s": round(now - self._begun, 1), "speed": round(self._velocity[0], 2),
+                                      "yaw_rate": round(self._velocity[1], 2),
+                                      "reason": str(status.get("reason", ""))[:120]})
+
+    def _now(self) -> float:
+        return self._clock.now().nanoseconds * 1e-9
 
     def _on_clearance(self, msg) -> None:
         self.clearance = min(self.clearance, float(msg.data))
@@ -182,7 +194,9 @@ class MissionRecorder:
         self.clearance = math.inf
         self.fused_at_chair = 0.0
         self.speeds = []
-        self.safety_stops = 0
+        self.stops = ProtectiveStops()
+        self.stop_log = []
+        self._begun = self._now()
 
     def end(self, result) -> None:
         path = np.array([(x, y) for _, x, y, _ in result.path]) if result.path else np.zeros((0, 2))
@@ -192,7 +206,10 @@ class MissionRecorder:
             "path_m": round(length, 2), "min_clearance_m": round(self.clearance, 2) if math.isfinite(self.clearance) else None,
             "peak_fused_risk": round(self.fused_at_chair, 2), "collisions": self.contacts - self._contacts0,
             **{kind.value: now - then for kind, now, then in zip(Contact, self.contacts_by, self._contacts_by0)},
-            **comfort_of(self.speeds), "safety_stops": self.safety_stops, **pose_errors(result.compared),
+            **comfort_of(self.speeds, self.stops.spans(self._now())), "safety_stops": self.stops.count,
+            "stops_braked": self.stops.braked,
+            "stops": list(self.stop_log),
+            **pose_errors(result.compared),
             "stalls": stall_count(result.recoveries), "recoveries": [step.reason for step in result.recoveries],
             "reason": result.reason})
         if self.pictures:

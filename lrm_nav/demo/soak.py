@@ -103,7 +103,7 @@ class SoakPlan:
         if self.recorder is not None and self.recorder.rows:
             row = self.recorder.rows.pop()  # the recorder's measures of this mission, not kept there
             entry.update({key: row[key] for key in ("path_m", "min_clearance_m", "safety_stops", "accel_p95",
-                                                   "jerk_p95", "pose_ate_m", "pose_max_m",
+                                                   "jerk_p95", "jerk_p95_away", "pose_ate_m", "pose_max_m",
                                                    *(kind.value for kind in Contact))})
         self.missions.append(entry)
         self.here = to if result.reached else None
@@ -293,18 +293,20 @@ def soak_markdown(report: dict, checked: dict, chaos: bool) -> str:
     missions = report["missions"]
     lines += ["", f"Missions: {len(missions)} run; " + ", ".join(f"{n} {k}" for k, n in sorted(checked["outcomes"].items()))
               + f"; {checked['unexplained_failures']} failed without a reason.", "",
-              "| # | from | to | outcome | time (s) | stalls | protective stops | jerk p95 (m/s^3) "
+              "| # | from | to | outcome | time (s) | stalls | protective stops | jerk p95, away from stops (m/s^3) "
               "| contacts (structure, chair into person, person into chair, drop-offs) | reason |",
               "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for i, m in enumerate(missions, 1):
         contacts = ", ".join(str(m.get(kind.value, "-")) for kind in Contact)
         lines.append(f"| {i} | {m['from']} | {m['to']} | {m['outcome']} | {m['time_s']} | {m['stalls']} | "
-                     f"{m.get('safety_stops', '-')} | {_fmt(m.get('jerk_p95'), '.2f')} | {contacts} | "
+                     f"{m.get('safety_stops', '-')} | {_fmt(m.get('jerk_p95'), '.2f')}, "
+                     f"{_fmt(m.get('jerk_p95_away'), '.2f')} | "
+                     f"{contacts} | "
                      f"{'' if m['outcome'] == 'reached' else m['reason']} |")
     stops = [m["safety_stops"] for m in missions if m.get("safety_stops") is not None]
     if stops:
-        lines += ["", f"Protective stops (the monitor's stop, drop, estop, stale, lost or tilt entered): {sum(stops)} in "
-                  f"{len(stops)} missions, {sum(stops) / len(stops):.1f} a mission."]
+        lines += ["", "Protective stops (the monitor zeroing the command by a stopping rule, braked at "
+                  f"emergency_decel): {sum(stops)} in {len(stops)} missions, {sum(stops) / len(stops):.1f} a mission."]
     c = report["contacts"]
     lines += ["", "Contacts: " + ", ".join(f"{kind.words} {c[kind.value]}" for kind in Contact) + ".",
               f"Disk: logs {report['disk_mb']['logs']:.1f} MB, recording {report['disk_mb']['recording']:.1f} MB.",

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lrm_nav.core.q500m import STOP_MARGIN_S
 from lrm_nav.study.runner import StudySettings
 from lrm_nav.study.sweep import POSE
 from lrm_nav.study.trials import RunOutcome
@@ -17,9 +18,9 @@ from lrm_nav.study.trials import RunOutcome
 FIELDS = ["index", "rho", "world_seed", "profile", "method", "outcome", "success", "path_m", "shortest_m", "spl",
           "clearance_m", "collisions", "collided", "high_risk_entry", "peak_risk", "time_s", "structure_contacts",
           "person_contacts", "contacts_chair_into_person", "contacts_person_into_chair", "drop_offs", "recoveries",
-          "safety_interventions", "protective_stops", "accel_peak", "accel_p95", "jerk_peak", "jerk_p95",
-          "goal_reachable", "route_peak_risk", "redraws", "pose_ate_m", "pose_max_m", "pose_rpe_m", "odometry_jumps",
-          "registrations", "reason"]
+          "safety_interventions", "protective_stops", "stops_braked", "accel_peak", "accel_p95", "jerk_peak",
+          "jerk_p95", "jerk_p95_away", "goal_reachable", "route_peak_risk", "redraws", "pose_ate_m", "pose_max_m",
+          "pose_rpe_m", "odometry_jumps", "registrations", "reason"]
 
 
 LABELS = {"none": "No risk", "noisy_or": "Noisy-OR", "max": "Max", "log_odds": "Log-odds"}
@@ -56,7 +57,7 @@ def read_runs(path: Path) -> list[dict]:
         for key in ("index", "world_seed", "success", "collisions", "collided", "high_risk_entry",
                     "structure_contacts", "person_contacts", "contacts_chair_into_person",
                     "contacts_person_into_chair", "drop_offs", "recoveries", "safety_interventions",
-                    "protective_stops", "odometry_jumps", "registrations"):
+                    "protective_stops", "stops_braked", "odometry_jumps", "registrations"):
             row[key] = int(row.get(key) or 0)
         for key in ("rho", "path_m", "shortest_m", "spl", "clearance_m", "peak_risk", "time_s"):
             row[key] = float(row[key])
@@ -64,6 +65,8 @@ def read_runs(path: Path) -> list[dict]:
             row[key] = float(row.get(key) or 0.0)
         for key in ("accel_peak", "accel_p95", "jerk_peak", "jerk_p95"):
             row[key] = float(row.get(key) or 0.0)
+        # None in a runs.csv from before it, or for a run that was all protective stop.
+        row["jerk_p95_away"] = float(row["jerk_p95_away"]) if row.get("jerk_p95_away") not in (None, "") else None
         row["goal_reachable"] = int(row.get("goal_reachable") or 1)
         row["redraws"] = int(row.get("redraws") or 0)
         row["route_peak_risk"] = float(row["route_peak_risk"]) if row.get("route_peak_risk") else None
@@ -180,21 +183,25 @@ def write_tables(out: Path, rows, densities, methods) -> None:
                          + " | ".join(str(v) for v in sums + outcomes) + " |")
     lines += ["", "## Ride comfort and the safety monitor", "",
               "Forward acceleration and jerk of the chair at the control rate, each run's peak and 95th "
-              "percentile, averaged over the runs; cycles whose command the safety monitor changed, and its "
-              "protective stops begun, summed.", "",
-              "| rho | method | peak accel (m/s^2) | p95 accel | peak jerk (m/s^3) | p95 jerk | safety interventions "
-              "| protective stops |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "percentile, averaged over the runs, and the jerk p95 away from the protective stops (no sample "
+              f"within {STOP_MARGIN_S:g} s of one; averaged over the runs that have it); cycles whose command the "
+              "safety monitor changed, and its protective stops begun, summed.", "",
+              "| rho | method | peak accel (m/s^2) | p95 accel | peak jerk (m/s^3) | p95 jerk "
+              "| p95 jerk away from stops | safety interventions | protective stops (braked from motion) |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for rho in densities:
         for method in order:
             runs = [r for r in rows if r["method"] == method and abs(r["rho"] - rho) < 1e-9]
             if runs:
                 means = [np.mean([float(r.get(k) or 0.0) for r in runs]) for k in
                          ("accel_peak", "accel_p95", "jerk_peak", "jerk_p95")]
+                away = [r["jerk_p95_away"] for r in runs if r.get("jerk_p95_away") is not None]
                 lines.append(f"| {rho:g} | {LABELS.get(method, method)} | "
                              + " | ".join(f"{m:.2f}" for m in means)
+                             + (f" | {np.mean(away):.2f}" if away else " | -")
                              + f" | {sum(int(r.get('safety_interventions') or 0) for r in runs)}"
-                             + f" | {sum(int(r.get('protective_stops') or 0) for r in runs)} |")
+                             + f" | {sum(int(r.get('protective_stops') or 0) for r in runs)}"
+                             + f" ({sum(int(r.get('stops_braked') or 0) for r in runs)}) |")
     lines += ["", "## The pose the stack had, against the truth (evo)", "",
               "ATE: the position error in map at every control cycle (RMSE per run, then averaged; the worst "
               "single error over all runs); RPE: the error added per metre driven; odometry jumps (visual "

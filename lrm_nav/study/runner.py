@@ -22,7 +22,7 @@ import yaml
 
 from lrm_nav.core.camera import depth_from_millimetres
 from lrm_nav.core.geometry import roll_pitch_from_quaternion
-from lrm_nav.core.safety import SafetyState
+from lrm_nav.core.safety import ProtectiveStops, SafetyState
 from lrm_nav.core.grid import LETHAL, GridGeometry
 from lrm_nav.core.layers.static import static_layer
 from lrm_nav.core.mppi.controller import State
@@ -233,7 +233,7 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
     progress_at, progress_pos = 0.0, np.array(trial.start[:2])
     speeds = [sim.chair.velocity[0]]  # forward speed at each control step, for ride comfort
     interventions = 0  # control cycles whose command the safety monitor changed
-    protective_stops, stopping = 0, False  # the monitor's protective stops begun (INTERFACES.md)
+    stops = ProtectiveStops()  # the monitor's protective stops begun (INTERFACES.md)
     outcome = RunOutcome.TIMEOUT
     reason = f"not reached in {timeout:.0f} s"
     while t < timeout:
@@ -257,8 +257,7 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
         verdict = pipeline.verdict
         if verdict.state is not SafetyState.CLEAR and (verdict.v, verdict.w) != tuple(decision.command):
             interventions += 1
-        protective_stops += int(verdict.protective and not stopping)
-        stopping = verdict.protective
+        stops.update(t, verdict.protective, sim.chair.velocity[:2])
         if decision.state is State.REACHED:
             # Reached when the truth says so, not when the chair believes it.
             missed = math.hypot(sim.chair.pose[0] - trial.goal[0], sim.chair.pose[1] - trial.goal[1])
@@ -295,8 +294,8 @@ def run_trial(trial: Trial, method: str, study: StudySettings | None = None, kee
     record = _record(trial, method, setting, sim, np.array(path), outcome, reason, t, least_clearance, rules,
                      keep_path, pipeline.controller.recoveries)
     errors = trajectory_errors(np.array(truth_path), np.array(estimate_path))
-    record.update(ride_comfort(np.array(speeds), dt), safety_interventions=int(interventions),
-                  protective_stops=int(protective_stops),
+    record.update(ride_comfort(np.array(speeds), dt, stops.spans(t)), safety_interventions=int(interventions),
+                  protective_stops=int(stops.count), stops_braked=int(stops.braked),
                   pose_ate_m=round(errors.ate_rmse, 4), pose_max_m=round(errors.ate_max, 4),
                   pose_rpe_m=round(errors.rpe_rmse, 4), odometry_jumps=int(sim.odometry.jumps),
                   registrations=int(localization.localizer.applied))

@@ -245,8 +245,9 @@ then writes `out/soak/soak.md`, `out/soak/soak.png` (memory and rates over time)
 "person_into_chair": N}, "disk_mb": {"logs": L, "recording": R}, ...}`, samples every 10 s, `t_s` from the
 start. Beyond the contract: `lives` (when each process of a node was first sampled: chaos restarts start new
 ones), `ran_s`, per-node `log_mb`, `restarts`, `outage_count` and the newest `outages`, and per mission its
-start, stalls, recoveries, path, clearance, contacts, safety stops (protective) and ride comfort
-(`accel_p95`, `jerk_p95`). The recording (`out/soak/recording/`)
+start, stalls, recoveries, path, clearance, contacts, safety stops (protective: the monitor's `protective`
+begun, as the study counts them) and ride comfort (`accel_p95`, `jerk_p95`, `jerk_p95_away`: the jerk away
+from the protective stops). The recording (`out/soak/recording/`)
 keeps its newest two splits of `--record-limit-mb` / 2 each (default 1000 MB in all; the demo's own bag stops
 at the limit instead).
 """

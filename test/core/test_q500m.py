@@ -114,3 +114,26 @@ def test_ride_comfort_of_a_speed_profile():
     assert comfort["accel_p95"] <= comfort["accel_peak"] and comfort["jerk_p95"] <= comfort["jerk_peak"]
     assert ride_comfort(np.zeros(1), 0.1) == {"accel_peak": 0.0, "accel_p95": 0.0, "jerk_peak": 0.0,
                                               "jerk_p95": 0.0}
+
+
+def test_the_jerk_away_from_protective_stops_leaves_out_the_braking_and_nothing_else():
+    from lrm_nav.core.q500m import STOP_MARGIN_S, near_stops, ride_comfort
+
+    dt = 0.1
+    # A gentle ride (0.05 m/s^3 at most), then from t = 2.0 s a protective stop braking from 1 m/s at 2 m/s^2,
+    # then the gentle ride again from t = 3.5 s.
+    gentle = 1.0 + 0.05 * np.sin(np.arange(20) * dt)
+    braking = np.maximum(gentle[-1] - 2.0 * dt * np.arange(1, 11), 0.0)
+    speeds = np.concatenate([gentle, braking[:5], np.zeros(10), 0.05 * np.sin(np.arange(20) * dt)])
+    comfort = ride_comfort(speeds, dt, stops=[(2.0, 3.5)])
+    assert comfort["jerk_peak"] >= 19.0 and comfort["jerk_p95"] > 2.0  # the braking is in the overall figures
+    assert comfort["jerk_p95_away"] < 0.1  # and in none of the ride away from it
+    # The ride's start in the stops' clock: the same stop an hour later is not near this ride.
+    assert ride_comfort(speeds, dt, stops=[(3602.0, 3603.5)])["jerk_p95_away"] == comfort["jerk_p95"]
+    assert ride_comfort(speeds, dt, stops=[(3602.0, 3603.5)], t0=3600.0)["jerk_p95_away"] < 0.1
+    # No stop: away is the whole ride; a ride that is all stop has no figure away from it; none asked, none given.
+    assert ride_comfort(speeds, dt, stops=[])["jerk_p95_away"] == comfort["jerk_p95"]
+    assert ride_comfort(speeds, dt, stops=[(-1.0, 100.0)])["jerk_p95_away"] is None
+    assert "jerk_p95_away" not in ride_comfort(speeds, dt)
+    near = near_stops(np.array([4.4, 4.6, 8.4, 8.6]), [(5.0, 8.0)])
+    assert near.tolist() == [False, True, True, False] and STOP_MARGIN_S == 0.5
