@@ -75,7 +75,7 @@ def report(rss_end, fused_end):
             "missions": [{"from": "triage", "to": "staging", "outcome": "aborted", "reason": "", "time_s": 3.0,
                           "stalls": 0},
                          {"from": "staging", "to": "module_a", "outcome": "reached", "reason": "", "time_s": 50.0,
-                          "stalls": 1, "safety_stops": 3, "jerk_p95": 1.874}],
+                          "stalls": 1, "safety_stops": 3, "jerk_p95": 1.874, "jerk_p95_away": 1.25}],
             "contacts": {"structure": 0, "chair_into_person": 0, "person_into_chair": 0, "drop_off": 0},
             "disk_mb": {"logs": 1.0, "recording": 2.0}, "log_mb": {}, "restarts": {}, "outages": []}
 
@@ -90,9 +90,11 @@ def test_verdicts_catch_growing_memory_and_a_falling_rate():
     assert not grown["rates"]["/lrm/risk/fused"]["ok"]
     text = soak_markdown(report(260.0, 7.0), grown, chaos=True)
     assert "| risk_fusion | 10.0 | 200.0 | 260.0 | +30.0% | 0 |" in text and "NO" in text
-    assert "| 2 | staging | module_a | reached | 50.0 | 1 | 3 | 1.87 |" in text  # protective stops, jerk p95
-    assert "| 1 | triage | staging | aborted | 3.0 | 0 | - | - |" in text  # not measured: said so, not 0
-    assert "Protective stops (the monitor's stop, drop, estop, stale, lost or tilt entered): 3 in 1 missions" in text
+    # Protective stops, jerk p95 overall and away from them.
+    assert "| 2 | staging | module_a | reached | 50.0 | 1 | 3 | 1.87, 1.25 |" in text
+    assert "| 1 | triage | staging | aborted | 3.0 | 0 | - | -, - |" in text  # not measured: said so, not 0
+    assert "Protective stops (the monitor zeroing the command by a stopping rule, braked at emergency_decel): " \
+           "3 in 1 missions" in text
 
 
 def test_a_node_restarted_after_the_mark_is_judged_in_its_latest_life():
