@@ -284,6 +284,10 @@ class SafetyMonitor:
         self.estop_input = False
         self.velocity = (0.0, 0.0)  # the chair's measured (v, w)
         self._nearest: tuple | None = None  # (stamp, nearest obstacle distance) of the last check
+        # (stamp, world point, distance) of the nearest obstacle point when it last moved, and the closing
+        # speed measured then with its stamp (_note_closing).
+        self._nearest_moved: tuple | None = None
+        self._last_rate: tuple = (-math.inf, 0.0)
         self.closing = 0.0  # how fast the nearest obstacle comes nearer beyond the chair's own speed (m/s)
         self._outline = settings.zones.outline
         self._ground_angle = math.radians(settings.band.max_ground_angle_deg)
@@ -585,7 +589,7 @@ class SafetyMonitor:
         xy, counts = self.points()
         distance = outline_distance(xy, self._outline)
         nearest = float(distance.min()) if len(distance) else math.inf
-        self._note_closing(now, nearest)
+        self._note_closing(now, nearest, xy[int(np.argmin(distance))] if len(distance) else None)
         blocked = self._blocked(now)
         if blocked is not None:
             return SafetyVerdict(0.0, 0.0, *blocked, nearest, 0.0)
@@ -659,21 +663,45 @@ class SafetyMonitor:
     # the most the closing estimate is taken to be, and how fast it forgets.
     MAX_CLOSING = 1.6  # m/s
     CLOSING_HALF_LIFE = 0.3  # s
+    # The nearest point moving less than this in the world between checks is the same point: no news of
+    # anything coming (m); a closing measured faster than JUMP_CLOSING is a nearer thing come into view
+    # (a jamb as the chair turns), not one walking at it (m/s); two measurements agree only this close in
+    # time (s).
+    POINT_STILL = 0.02
+    JUMP_CLOSING = 2.0 * MAX_CLOSING
+    CLOSING_PAIR = 0.5
 
-    def _note_closing(self, now: float, nearest: float) -> None:
+    def _note_closing(self, now: float, nearest: float, point=None) -> None:
         """Estimate how fast the nearest obstacle approaches beyond the chair's own speed (a person walking at
-        it), from how fast its distance falls between checks; it decays when the distance stops falling."""
+        it), from how fast its distance falls between the frames that move it; it decays when nothing comes.
+
+        Only a nearest point that moved in the world is news (between frames the points stand where odometry
+        carries them), and a closing counts once two such measurements within CLOSING_PAIR s agree: a nearer
+        point that merely came into view (a jamb as the chair turns or a side camera's first frame) is one
+        jump, which read as a person at 1.6 m/s had stopped the chair at every door."""
         previous = self._nearest
         if previous is not None and 0.0 <= now - previous[0] <= 1e-3:
             return  # a second check at the same moment: keep the earlier one to measure from
         self._nearest = (now, nearest)
-        if previous is None or not (math.isfinite(nearest) and math.isfinite(previous[1])):
-            self.closing = 0.0
+        if previous is None or not (math.isfinite(nearest) and math.isfinite(previous[1])) or point is None:
+            self.closing, self._nearest_moved, self._last_rate = 0.0, None, (-math.inf, 0.0)
             return
-        dt = now - previous[0]
-        seen = (previous[1] - nearest) / dt - abs(self.velocity[0])
-        decay = 0.5 ** (dt / self.CLOSING_HALF_LIFE)
-        self.closing = min(self.MAX_CLOSING, max(seen, self.closing * decay, 0.0))
+        self.closing *= 0.5 ** ((now - previous[0]) / self.CLOSING_HALF_LIFE)
+        pose = self.odometry[1] if self.odometry is not None else (0.0, 0.0, 0.0)
+        world = _to_world(np.asarray(point, dtype=np.float64).reshape(1, 2), pose)[0]
+        moved = self._nearest_moved
+        if moved is not None and math.hypot(*(world - moved[1])) <= self.POINT_STILL:
+            return  # the same point where it was: nothing new
+        self._nearest_moved = (now, world, nearest)
+        if moved is None or not now > moved[0]:
+            return
+        rate = (moved[2] - nearest) / (now - moved[0]) - abs(self.velocity[0])
+        if rate > self.JUMP_CLOSING:
+            rate = 0.0  # no one walks that fast: something nearer came into view
+        then, before = self._last_rate
+        self._last_rate = (now, rate)
+        agreed = min(rate, before) if now - then <= self.CLOSING_PAIR else 0.0
+        self.closing = min(self.MAX_CLOSING, max(agreed, self.closing, 0.0))
 
     def _ahead(self, xy: np.ndarray, v: float) -> np.ndarray:
         """The points in the lane the outline sweeps (its width and the stop zone's either side) before its

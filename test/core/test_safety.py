@@ -259,6 +259,22 @@ def test_something_coming_at_the_chair_is_given_the_room_it_closes_while_the_cha
     assert verdict.state is SafetyState.STOP and verdict.protective and "cannot stop short" in verdict.reason
 
 
+@pytest.mark.parametrize("revealed", [0.5, 0.25])
+def test_a_nearer_wall_that_comes_into_view_is_not_taken_for_someone_walking_at_the_chair(revealed):
+    # At a door the chair turns and a jamb comes into a camera's view nearer than what it saw before: one
+    # jump of the nearest distance (here 0.5 or 0.25 m in a tenth of a second), which the closing estimate
+    # read as a person at 1.6 m/s, stopping the chair 0.4 m from a wall it could stop short of at 0.3 m/s.
+    # A wall that does not move is no one coming: the chair drives on.
+    m = monitor()
+    for i, gap in enumerate((0.40 + revealed, 0.40, 0.40, 0.40)):
+        t = 0.1 * i
+        m.set_odometry(t, (0.0, 0.0, 0.0), 0.0, velocity=(0.3, 0.0))
+        m.add_depth("camera", wall(FRONT + gap), INTRINSICS, t)
+        verdict = m.check(0.3, 0.0, t)
+        assert verdict.state is not SafetyState.STOP, (t, verdict)
+    assert m.closing == 0.0
+
+
 def test_a_stop_that_lets_a_turn_through_is_not_braked_and_a_wall_beside_is_no_emergency():
     from lrm_nav.core.safety import SafetyVerdict
 
