@@ -33,6 +33,7 @@ mppi_controller:
     # seed: 0,  # seed of the noise
     # noise_bank: 16384,  # pre-drawn noise sequences (K random ones per cycle); 0 draws fresh noise every cycle
     # noise_refresh: 32,  # bank sequences redrawn per cycle (the bank turns over every noise_bank / noise_refresh cycles, 51 s at 10 Hz)
+    # smooth_controls: false,  # smooth the control sequence with Nav2's Savitzky-Golay filter (9 steps, quadratic), the last commands sent leading it in
     # critics: ["risk", "terminal", "heading", "route", "zones"],  # the critics that score rollouts, by name: risk, terminal, heading, route, zones, twirling
     # risk.enabled: true,  # whether the critic adds its term
     # risk.power: 1,  # its cost is (weight * term) ** power

@@ -45,6 +45,12 @@ class MPPISettings:
                                      "noise every cycle")
     noise_refresh: int = setting(32, "bank sequences redrawn per cycle (the bank turns over every "
                                      "noise_bank / noise_refresh cycles, 51 s at 10 Hz)")
+    # Beyond the paper, as Nav2's MPPI does: the weighted mean of noisy rollouts changes its first speed by
+    # a few cm/s from one cycle to the next, and each change the base's jerk limit must follow. Off: it
+    # lowers the ride's jerk p95 from 2.3-2.4 to 1.6 m/s^3, but the chair then misses the gaps a person
+    # pacing across its way leaves (README, docs/RESULTS.md).
+    smooth_controls: bool = setting(False, "smooth the control sequence with Nav2's Savitzky-Golay filter (9 "
+                                           "steps, quadratic), the last commands sent leading it in")
 
     def validate(self) -> None:
         if self.samples < 2 or self.horizon < 1:
@@ -73,6 +79,18 @@ class MPPIResult:
     extras: dict = field(default_factory=dict)
 
 
+# Nav2's MPPI smoothing (nav2_mppi_controller's savitskyGolayFilter): quadratic over 9 steps, led in by the
+# last 4 commands sent and the sequence's last step repeated past its end.
+SAVGOL = np.array([-21.0, 14.0, 39.0, 54.0, 59.0, 54.0, 39.0, 14.0, -21.0], dtype=np.float32) / np.float32(231.0)
+SAVGOL_LEAD = 4
+
+
+def savgol_smooth(sequence: np.ndarray, lead: np.ndarray) -> np.ndarray:
+    """``sequence`` (h,) smoothed by SAVGOL, ``lead`` (SAVGOL_LEAD,) the values before its first step."""
+    padded = np.concatenate([lead, sequence, np.full(SAVGOL_LEAD, sequence[-1], dtype=sequence.dtype)])
+    return np.convolve(padded, SAVGOL[::-1], mode="valid").astype(sequence.dtype)
+
+
 class MPPIOptimizer:
     def __init__(self, settings: MPPISettings, critics: CriticsSettings):
         check(settings)
@@ -80,6 +98,7 @@ class MPPIOptimizer:
         self.settings = settings
         self.rng = np.random.default_rng(settings.seed)
         self.nominal = np.zeros((settings.horizon, 2), dtype=np.float32)
+        self._sent: list = []  # the last SAVGOL_LEAD commands sent, oldest first, for the filter's lead-in
         self.critics = critics.build()
         if settings.noise_bank:
             # K extra columns repeat the first K, so any window of K consecutive columns is one slice.
@@ -91,6 +110,20 @@ class MPPIOptimizer:
     def reset(self) -> None:
         """Forget the warm start (a new goal, or after stopping)."""
         self.nominal[:] = 0.0
+        self._sent = []
+
+    def _smoothed(self, nv: np.ndarray, nw: np.ndarray, current) -> tuple[np.ndarray, np.ndarray]:
+        """The control sequence through savgol_smooth, within the speed and yaw-rate limits; before any
+        command was sent the lead-in is the chair's measured velocity. Slowing down is not smoothed into
+        later: the first speed is never above MPPI's own, so the lead-in of past commands does not carry
+        the chair on towards what made it brake (a drop edge, a person stepping out)."""
+        s = self.settings
+        sent = self._sent or [(float(current[0]), float(current[1]))]
+        lead = np.array([sent[0]] * (SAVGOL_LEAD - len(sent)) + sent, dtype=np.float32)
+        v = np.clip(savgol_smooth(nv, lead[:, 0]), s.v_min, s.v_max)
+        w = np.clip(savgol_smooth(nw, lead[:, 1]), -s.w_max, s.w_max)
+        v[0] = min(v[0], nv[0])
+        return v, w
 
     def _noise(self):
         """(2, h, k) standard normal noise: K consecutive columns of the bank from a random start."""
@@ -168,6 +201,8 @@ class MPPIOptimizer:
         weights /= weights.sum()
         # A convex combination of feasible sequences is feasible: the limits are convex.
         nv, nw = v @ weights, w @ weights
+        if s.smooth_controls:
+            nv, nw = self._smoothed(nv, nw, current)
         # The mean of free rollouts that pass an obstacle on both sides can hit it: then follow the best one.
         mean = rollout(state, nv[:, None], nw[:, None], s.dt)
         if costmap.collisions(mean, start_depth, start_hits)[0]:
@@ -176,6 +211,7 @@ class MPPIOptimizer:
         plan = np.stack([mean.x[:, 0], mean.y[:, 0], mean.yaw[:, 0]], axis=1)
         cost = float(costs[best])
         command = (float(nv[0]), float(nw[0]))
+        self._sent = (self._sent + [command])[-SAVGOL_LEAD:]
         # Warm start: the rest of the sequence, its last step repeated.
         self.nominal[:-1, 0], self.nominal[:-1, 1] = nv[1:], nw[1:]
         self.nominal[-1] = (nv[-1], nw[-1])
