@@ -312,9 +312,15 @@ def ride_comfort(speeds: np.ndarray, dt: float, stops=None, t0: float = 0.0) -> 
 
 
 def near_stops(times: np.ndarray, stops, margin: float = STOP_MARGIN_S) -> np.ndarray:
-    """Which of ``times`` lie within ``margin`` s of a (begin, end) span of ``stops``."""
+    """Which of ``times`` lie within ``margin`` s of a (begin, end) span of ``stops`` (the spans widened
+    and merged, then each time looked up: an hour's samples against thousands of stops stays small)."""
+    t = np.asarray(times, dtype=np.float64)
     spans = np.asarray(list(stops), dtype=np.float64).reshape(-1, 2)
     if not spans.size:
-        return np.zeros(np.shape(times), dtype=bool)
-    t = np.asarray(times, dtype=np.float64)[:, None]
-    return ((t >= spans[:, 0] - margin) & (t <= spans[:, 1] + margin)).any(axis=1)
+        return np.zeros(t.shape, dtype=bool)
+    spans = spans[np.argsort(spans[:, 0])]
+    begins, ends = spans[:, 0] - margin, np.maximum.accumulate(spans[:, 1] + margin)
+    # The last span begun by each time: the time is near a stop when it is within that span's reach (the
+    # running maximum of ends covers every earlier span too).
+    last = np.searchsorted(begins, t, side="right") - 1
+    return (last >= 0) & (t <= ends[np.maximum(last, 0)])

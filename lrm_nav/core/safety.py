@@ -185,7 +185,8 @@ class ProtectiveStops:
         if protective and self._since is None:
             self._since = t
             self.count += 1
-            self.braked += int(max(abs(speed[0]), abs(speed[1])) > self.STILL)
+            # A speed not known (NaN) is taken as moving: the stop may have been felt.
+            self.braked += int(not all(math.isfinite(x) and abs(x) <= self.STILL for x in speed))
             return True
         if not protective and self._since is not None:
             if self.keep_spans:
@@ -196,7 +197,8 @@ class ProtectiveStops:
     def update_status(self, t: float, status: dict, speed: tuple = (0.0, 0.0)) -> bool:
         """As ``update``, from a ``/lrm/safety/state`` object (its ``protective``; by its state where a
         monitor does not say)."""
-        return self.update(t, bool(status.get("protective", status.get("state") in PROTECTIVE)), speed)
+        flag = status.get("protective")
+        return self.update(t, flag if isinstance(flag, bool) else status.get("state") in PROTECTIVE, speed)
 
     def spans(self, now: float) -> list:
         """(begin, end) of every stop so far, one still under way ending at ``now``."""
@@ -683,18 +685,23 @@ class SafetyMonitor:
         if previous is not None and 0.0 <= now - previous[0] <= 1e-3:
             return  # a second check at the same moment: keep the earlier one to measure from
         self._nearest = (now, nearest)
-        if previous is None or not (math.isfinite(nearest) and math.isfinite(previous[1])) or point is None:
-            self.closing, self._nearest_moved, self._last_rate = 0.0, None, (-math.inf, 0.0)
+        world = None
+        if point is not None and math.isfinite(nearest):
+            pose = self.odometry[1] if self.odometry is not None else (0.0, 0.0, 0.0)
+            world = _to_world(np.asarray(point, dtype=np.float64).reshape(1, 2), pose)[0]
+        if previous is None or now < previous[0] or world is None or not math.isfinite(previous[1]):
+            # The first look, a clock gone back (a replay started again) or nothing near: start again,
+            # measuring from what is seen now, so that the next frame that moves it gives the first rate.
+            self.closing, self._last_rate = 0.0, (-math.inf, 0.0)
+            self._nearest_moved = None if world is None else (now, world, nearest)
             return
-        self.closing *= 0.5 ** ((now - previous[0]) / self.CLOSING_HALF_LIFE)
-        pose = self.odometry[1] if self.odometry is not None else (0.0, 0.0, 0.0)
-        world = _to_world(np.asarray(point, dtype=np.float64).reshape(1, 2), pose)[0]
+        self.closing = min(self.MAX_CLOSING, self.closing * 0.5 ** ((now - previous[0]) / self.CLOSING_HALF_LIFE))
         moved = self._nearest_moved
         if moved is not None and math.hypot(*(world - moved[1])) <= self.POINT_STILL:
             return  # the same point where it was: nothing new
         self._nearest_moved = (now, world, nearest)
-        if moved is None or not now > moved[0]:
-            return
+        if moved is None or not 0.0 < now - moved[0] <= self.CLOSING_PAIR:
+            return  # still for long: how fast it comes now is measured from here
         rate = (moved[2] - nearest) / (now - moved[0]) - abs(self.velocity[0])
         if rate > self.JUMP_CLOSING:
             rate = 0.0  # no one walks that fast: something nearer came into view

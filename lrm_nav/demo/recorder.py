@@ -178,8 +178,8 @@ class MissionRecorder:
         if isinstance(status, dict):  # anything else is not the monitor's: nothing to count
             now = self._now()
             if self.stops.update_status(now, status, self._velocity) and len(self.stop_log) < MAX_STOPS_LOGGED:
-                self.stop_log.append({"t_s": round(now - self._begun, 1), "speed": round(self._velocity[0], 2),
-                                      "yaw_rate": round(self._velocity[1], 2),
+                v, w = (round(x, 2) if math.isfinite(x) else None for x in self._velocity)  # strict JSON
+                self.stop_log.append({"t_s": round(now - self._begun, 1), "speed": v, "yaw_rate": w,
                                       "reason": str(status.get("reason", ""))[:120]})
 
     def _now(self) -> float:

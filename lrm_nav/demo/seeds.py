@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -54,22 +55,36 @@ def run_one(out: Path, seed: int, rho: float, passed: list, timeout: float = RUN
     started = time.monotonic()
     note = ""
     folder.mkdir(parents=True, exist_ok=True)
+    summary = folder / "demo" / "summary.json"
+    summary.unlink(missing_ok=True)  # an earlier run's must not stand for this one
     with (folder / "demo.log").open("w") as log:
-        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy())
+        # A session of its own: on a timeout its whole node graph is stopped, not the demo alone.
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy(),
+                                start_new_session=True)
         try:
             code = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            from lrm_nav.orchestration.process import interrupt_popen
-
-            interrupt_popen(proc, timeout=30.0)
-            code, note = proc.returncode, f"not finished in {timeout:.0f} s"
-    summary = folder / "demo" / "summary.json"
+            code, note = _stop_group(proc), f"not finished in {timeout:.0f} s"
     try:
         missions = json.loads(summary.read_text())
     except (OSError, ValueError):
         missions, note = [], note or f"no summary.json (exit {code}; see {folder / 'demo.log'})"
     return {"seed": seed, "rho": rho, "missions": missions, "code": code,
             "wall_s": round(time.monotonic() - started, 1), "note": note}
+
+
+def _stop_group(proc, grace: float = 60.0) -> int:
+    """Ctrl-C to the run's process group (the demo stops its nodes), then SIGKILL to what is left."""
+    for sig, wait in ((signal.SIGINT, grace), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            return proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.wait()
 
 
 def _mean(values) -> float | None:
@@ -82,8 +97,10 @@ def aggregate(runs: list, planned: int, wanted_missions: int, targets: Targets =
     missions = [m for r in runs for m in r["missions"]]
     missing = sum(max(0, wanted_missions - len(r["missions"])) for r in runs)
     contacts = {kind.value: sum(int(m.get(kind.value) or 0) for m in missions) for kind in Contact}
-    stops = [sum(int(m.get("safety_stops") or 0) for m in r["missions"]) for r in runs if r["missions"]]
-    braked = [sum(int(m.get("stops_braked") or 0) for m in r["missions"]) for r in runs if r["missions"]]
+    # Per three-mission run: a run cut short would flatter the figure.
+    whole = [r for r in runs if len(r["missions"]) >= wanted_missions]
+    stops = [sum(int(m.get("safety_stops") or 0) for m in r["missions"]) for r in whole]
+    braked = [sum(int(m.get("stops_braked") or 0) for m in r["missions"]) for r in whole]
     totals = {
         "runs": len(runs), "planned": planned, "missions": len(missions), "missions_missing": missing,
         "reached": sum(1 for m in missions if m.get("reached")),

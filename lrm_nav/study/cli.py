@@ -46,6 +46,14 @@ class SettingRun:
     def open(self) -> None:
         path = self.folder / "runs.csv"
         new_file = not path.exists()
+        if not new_file:
+            with path.open(newline="") as f:
+                header = next(csv.reader(f), None)
+            if header is not None and header != FIELDS:
+                # Rows appended under another header would be read back column-shifted.
+                raise SystemExit(f"montecarlo: {path} has the columns of another version of the study; "
+                                 "resume it with that version, or start a new --out")
+            new_file = header is None
         self._file = path.open("a", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=FIELDS, extrasaction="ignore")
         if new_file:

@@ -45,3 +45,10 @@ def test_a_stop_begun_with_the_chair_at_rest_is_counted_but_not_as_braked():
     stops.update(1.5, False)
     stops.update(2.0, True, (0.0, -0.4))  # turning on the spot
     assert (stops.count, stops.braked) == (3, 2)
+
+
+def test_a_flag_that_is_not_a_bool_is_not_believed_and_an_unknown_speed_counts_as_moving():
+    stops = ProtectiveStops()
+    assert stops.update_status(0.0, {"state": "clear", "protective": "false"}) is False  # by the state
+    assert stops.update_status(0.1, {"state": "stop", "protective": "false"}, (float("nan"), 0.0)) is True
+    assert (stops.count, stops.braked) == (1, 1)

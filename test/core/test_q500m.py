@@ -137,3 +137,16 @@ def test_the_jerk_away_from_protective_stops_leaves_out_the_braking_and_nothing_
     assert "jerk_p95_away" not in ride_comfort(speeds, dt)
     near = near_stops(np.array([4.4, 4.6, 8.4, 8.6]), [(5.0, 8.0)])
     assert near.tolist() == [False, True, True, False] and STOP_MARGIN_S == 0.5
+
+
+def test_near_stops_agrees_with_looking_at_every_stop_and_keeps_to_the_samples_size():
+    from lrm_nav.core.q500m import near_stops
+
+    rng = np.random.default_rng(3)
+    begins = rng.uniform(0.0, 3600.0, 2000)
+    stops = np.stack([begins, begins + rng.uniform(0.0, 5.0, begins.size)], axis=1)
+    times = np.arange(0.0, 3600.0, 0.1)
+    fast = near_stops(times, stops)
+    chunk = times[:3000, None]  # the direct way on a part of the hour (it needs samples x stops of memory)
+    direct = ((chunk >= stops[:, 0] - 0.5) & (chunk <= stops[:, 1] + 0.5)).any(axis=1)
+    assert fast.shape == times.shape and (fast[:3000] == direct).all() and 0 < fast.sum() < fast.size

@@ -259,6 +259,34 @@ def test_something_coming_at_the_chair_is_given_the_room_it_closes_while_the_cha
     assert verdict.state is SafetyState.STOP and verdict.protective and "cannot stop short" in verdict.reason
 
 
+@pytest.mark.parametrize("walking", [1.3, 1.6])
+def test_a_person_walking_at_the_chair_is_measured_from_the_frames_that_show_them(walking):
+    # As the stack runs: the chair at 0.3 m/s with its odometry, the camera at 5 Hz, the monitor checking
+    # every command at 10 Hz. The first frame that moves the person gives a rate, the next agrees: by the
+    # third frame (0.4 s after the first sight) the room they close is kept.
+    m = monitor()
+    chair_speed, person_at = 0.3, 3.0  # the person's front, world x, at t = 0
+    for i in range(5):
+        t = 0.1 * i
+        x = chair_speed * t
+        m.set_odometry(t, (x, 0.0, 0.0), 0.0, velocity=(chair_speed, 0.0))
+        if i % 2 == 0:  # a frame every 0.2 s
+            m.add_depth("camera", wall(person_at - walking * t - x), INTRINSICS, t, pose=(x, 0.0, 0.0))
+        m.check(chair_speed, 0.0, t)
+    assert m.closing == pytest.approx(walking, abs=0.1)
+
+
+def test_a_clock_that_goes_back_starts_the_closing_estimate_again_and_never_raises():
+    m = monitor()
+    for t, gap in ((0.0, 0.9), (0.1, 0.75), (0.2, 0.6)):
+        m.set_odometry(t, (0.0, 0.0, 0.0), 0.0)
+        m.add_depth("camera", wall(FRONT + gap), INTRINSICS, t)
+        m.check(0.0, 0.0, t)
+    for t in (-1.0, -2000.0, 0.5):  # a replay started again, a /clock reset
+        m.check(0.0, 0.0, t)
+        assert 0.0 <= m.closing <= m.MAX_CLOSING
+
+
 @pytest.mark.parametrize("revealed", [0.5, 0.25])
 def test_a_nearer_wall_that_comes_into_view_is_not_taken_for_someone_walking_at_the_chair(revealed):
     # At a door the chair turns and a jamb comes into a camera's view nearer than what it saw before: one

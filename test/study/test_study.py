@@ -96,6 +96,19 @@ def test_resume_skips_what_is_done(tmp_path):
     assert (out / "table.md").read_text().count("|") > 50 and (out / "metrics.png").exists()
 
 
+def test_resume_refuses_a_runs_csv_of_other_columns(tmp_path):
+    # Rows appended under an older header would be read back shifted (counts taken for accelerations).
+    out = tmp_path / "study"
+    out.mkdir()
+    older = [f for f in FIELDS if f not in ("stops_braked", "jerk_p95_away")]
+    with (out / "runs.csv").open("w", newline="") as f:
+        csv.DictWriter(f, fieldnames=older).writeheader()
+    with pytest.raises(SystemExit, match="columns of another version"):
+        main(["--runs", "1", "--densities", "1.0", "--methods", "none", "--resume", "--out", str(out),
+              "--workers", "1", "--max-time", "1"])
+    assert (out / "runs.csv").read_text().count("\n") == 1  # nothing appended
+
+
 RANGES = {"SPL": (0.0, 1.0), "Obstacle clearance (m)": (0.0, 5.0), "Collision Rate (%)": (0.0, 100.0),
           "Collisions": (1.0, 1000.0), "High-Risk Zone Entry Rate (%)": (0.0, 100.0),
           "Conditional Peak Risk": (0.3, 1.0)}
