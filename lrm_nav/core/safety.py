@@ -590,8 +590,9 @@ class SafetyMonitor:
         """The rules on a command within the envelope."""
         xy, counts = self.points()
         distance = outline_distance(xy, self._outline)
-        nearest = float(distance.min()) if len(distance) else math.inf
-        self._note_closing(now, nearest, xy[int(np.argmin(distance))] if len(distance) else None)
+        at = int(np.argmin(distance)) if len(distance) else None  # one pass gives the distance and the point
+        nearest = float(distance[at]) if at is not None else math.inf
+        self._note_closing(now, nearest, xy[at] if at is not None else None)
         blocked = self._blocked(now)
         if blocked is not None:
             return SafetyVerdict(0.0, 0.0, *blocked, nearest, 0.0)
