@@ -8,18 +8,19 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from lrm_nav.orchestration.process import interrupt_popen
 from lrm_nav.sim.chair import Contact
 
 # A run that has not ended in this long is stopped and counted as not finished (s): three missions with
 # the mission runner's own timeouts and the bring-up take a quarter of it.
 RUN_TIMEOUT_S = 1200.0
+STOP_GRACE_S = 60.0  # for a timed-out run to stop its nodes after Ctrl-C
 
 
 @dataclass(frozen=True)
@@ -58,33 +59,19 @@ def run_one(out: Path, seed: int, rho: float, passed: list, timeout: float = RUN
     summary = folder / "demo" / "summary.json"
     summary.unlink(missing_ok=True)  # an earlier run's must not stand for this one
     with (folder / "demo.log").open("w") as log:
-        # A session of its own: on a timeout its whole node graph is stopped, not the demo alone.
-        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy(),
-                                start_new_session=True)
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy())
         try:
             code = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            code, note = _stop_group(proc), f"not finished in {timeout:.0f} s"
+            # Ctrl-C: the demo stops its node graph (each node in a session of its own), then SIGKILL.
+            interrupt_popen(proc, timeout=STOP_GRACE_S)
+            code, note = proc.returncode, f"not finished in {timeout:.0f} s"
     try:
         missions = json.loads(summary.read_text())
     except (OSError, ValueError):
         missions, note = [], note or f"no summary.json (exit {code}; see {folder / 'demo.log'})"
     return {"seed": seed, "rho": rho, "missions": missions, "code": code,
             "wall_s": round(time.monotonic() - started, 1), "note": note}
-
-
-def _stop_group(proc, grace: float = 60.0) -> int:
-    """Ctrl-C to the run's process group (the demo stops its nodes), then SIGKILL to what is left."""
-    for sig, wait in ((signal.SIGINT, grace), (signal.SIGKILL, 10.0)):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            return proc.wait(timeout=wait)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
 
 
 def _mean(values) -> float | None:
@@ -104,7 +91,8 @@ def aggregate(runs: list, planned: int, wanted_missions: int, targets: Targets =
     totals = {
         "runs": len(runs), "planned": planned, "missions": len(missions), "missions_missing": missing,
         "reached": sum(1 for m in missions if m.get("reached")),
-        "stops_per_run": _mean(stops), "braked_per_run": _mean(braked), "jerk_p95": _mean(m.get("jerk_p95") for m in missions),
+        "stops_per_run": _mean(stops), "braked_per_run": _mean(braked),
+        "jerk_p95": _mean(m.get("jerk_p95") for m in missions),
         "jerk_p95_away": _mean(m.get("jerk_p95_away") for m in missions),
         "jerk_p95_worst": max((m["jerk_p95"] for m in missions if m.get("jerk_p95") is not None), default=None),
         **contacts,
@@ -134,8 +122,8 @@ def _fmt(value, spec=".2f") -> str:
 
 def markdown(runs: list, summary: dict, title: str) -> str:
     lines = [f"# {title}", "",
-             "| seed | rho | missions reached | protective stops (braked from motion) | jerk p95, away from stops (m/s^3, mean of "
-             "missions) | contacts (structure, chair into person, person into chair, drop-offs) | wall (s) | note |",
+             "| seed | rho | missions reached | protective stops (braked from motion) "
+             "| jerk p95, away from stops (m/s^3, mean of missions) | contacts (structure, chair into person, person into chair, drop-offs) | wall (s) | note |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
         ms = r["missions"]
